@@ -1,0 +1,65 @@
+"""Headless bridge: `python -m blender_bridge` with the bpy wheel installed.
+
+The token comes from the BP_TOKEN environment variable (never the command line, where other
+local users can read it). With --ready-file, the chosen port is written there as JSON once the
+socket listens, so a parent process can start it on port 0 without a race.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+import os
+import secrets
+import sys
+from pathlib import Path
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(prog="python -m blender_bridge", description=__doc__)
+    p.add_argument("--host", default="127.0.0.1")
+    p.add_argument("--port", type=int, default=0)
+    p.add_argument("--out-dir", default="out")
+    p.add_argument("--ready-file", help="write {host, port, pid} here once listening")
+    p.add_argument("--max-vertices", type=int, default=5_000_000)
+    args = p.parse_args(argv)
+    logging.basicConfig(
+        level=logging.INFO, stream=sys.stderr, format="%(asctime)s bridge %(levelname)s %(message)s"
+    )
+
+    import bpy
+
+    from . import dispatch
+    from .headless import HeadlessHost
+
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+    dispatch.load_operations()
+    token = os.environ.get("BP_TOKEN") or secrets.token_urlsafe(32)
+    out_dir = Path(args.out_dir).resolve()
+    out_dir.mkdir(parents=True, exist_ok=True)
+    from recipes import __version__
+
+    settings = dispatch.Settings(
+        out_dir=out_dir, max_vertices=args.max_vertices, version=__version__
+    )
+    host = HeadlessHost(token, settings, args.host, args.port)
+    info = {"host": host.host, "port": host.port, "pid": os.getpid()}
+    if "BP_TOKEN" not in os.environ:
+        # Nobody gave a token: keep the generated one in a file only this user can read.
+        secret = out_dir / "bridge-token"
+        fd = os.open(secret, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o600)
+        with os.fdopen(fd, "w") as f:
+            f.write(token)
+        logging.info("no BP_TOKEN given: token written to %s", secret)
+    if args.ready_file:
+        tmp = Path(args.ready_file + ".tmp")
+        tmp.write_text(json.dumps(info))
+        os.replace(tmp, args.ready_file)
+    logging.info("listening on %s:%d", host.host, host.port)
+    host.run()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,196 @@
+"""The dispatch table every host shares: operations by name, run atomically on the main thread.
+
+A host (headless loop, GUI timer) hands each authenticated request frame to `handle`, on
+Blender's main thread, and sends back what it returns. `handle` never raises: every failure
+becomes an error value {type, message, field}, and a failed mutating operation removes every
+datablock it created, so the scene is as it was.
+
+Operations live in `blender_bridge/ops/`, one module per concern, each registering functions
+with `@operation`; `load_operations` imports the whole folder (the table is discovered, not
+maintained by hand).
+"""
+
+from __future__ import annotations
+
+import importlib
+import logging
+import pkgutil
+import time
+import traceback
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import bpy
+
+from recipes.errors import InvalidInput, LimitExceeded
+
+from . import protocol
+
+log = logging.getLogger(__name__)
+
+
+class OpError(Exception):
+    """An operation's refusal: becomes the error value {type, message, field}."""
+
+    def __init__(self, etype: str, message: str, field: str | None = None) -> None:
+        super().__init__(message)
+        self.etype = etype
+        self.message = message
+        self.field = field
+
+
+def not_found(name: str, field: str = "name") -> OpError:
+    return OpError(protocol.NOT_FOUND, f"no object named {name!r} in the scene", field)
+
+
+@dataclass
+class Settings:
+    """Per-host settings every operation may read."""
+
+    out_dir: Path = field(default_factory=lambda: Path("out").resolve())
+    max_vertices: int = 5_000_000
+    version: str = "0.1.0"
+
+
+@dataclass
+class Request:
+    """What an operation receives: arguments, attachments, settings, and a reply area."""
+
+    op: str
+    args: dict[str, Any]
+    attachments: dict[str, Any]
+    settings: Settings
+    out_attachments: dict[str, Any] = field(default_factory=dict)
+
+    def recipe(self) -> dict[str, Any]:
+        """How an object this request creates was made: tool, arguments, project version."""
+        return {"tool": self.op, "args": self.args, "version": self.settings.version}
+
+
+@dataclass
+class Operation:
+    name: str
+    func: Callable[[Request], dict[str, Any]]
+    mutating: bool
+    doc: str
+
+
+REGISTRY: dict[str, Operation] = {}
+
+
+def operation(
+    name: str, mutating: bool = False
+) -> Callable[[Callable[[Request], dict[str, Any]]], Callable[[Request], dict[str, Any]]]:
+    """Register an operation. Mutating ones run inside a rollback transaction."""
+
+    def deco(func: Callable[[Request], dict[str, Any]]) -> Callable[[Request], dict[str, Any]]:
+        if name in REGISTRY:
+            raise RuntimeError(f"operation {name!r} registered twice")
+        REGISTRY[name] = Operation(name, func, mutating, (func.__doc__ or "").strip())
+        return func
+
+    return deco
+
+
+def load_operations() -> dict[str, Operation]:
+    """Import every module of blender_bridge.ops so that each registers its operations."""
+    from . import ops
+
+    for info in pkgutil.iter_modules(ops.__path__):
+        importlib.import_module(f"{ops.__name__}.{info.name}")
+    return REGISTRY
+
+
+# Datablock collections a tool may add to; a rollback removes whatever is new in them.
+_TRACKED = (
+    "objects",
+    "meshes",
+    "materials",
+    "curves",
+    "hair_curves",
+    "pointclouds",
+    "images",
+    "node_groups",
+    "collections",
+    "cameras",
+    "lights",
+    "worlds",
+    "textures",
+)
+
+
+class Transaction:
+    """Remembers which datablocks existed; `rollback` removes every one added since."""
+
+    def __init__(self) -> None:
+        self.before = {
+            kind: {id(b) for b in getattr(bpy.data, kind)}
+            for kind in _TRACKED
+            if hasattr(bpy.data, kind)
+        }
+        self.before_scenes = {s.name for s in bpy.data.scenes}
+
+    def rollback(self) -> int:
+        removed = 0
+        for kind, ids in self.before.items():
+            coll = getattr(bpy.data, kind)
+            for block in [b for b in coll if id(b) not in ids]:
+                try:
+                    coll.remove(block)
+                    removed += 1
+                except (ReferenceError, RuntimeError):  # already gone with its owner
+                    pass
+        for scene in [s for s in bpy.data.scenes if s.name not in self.before_scenes]:
+            bpy.data.scenes.remove(scene)
+            removed += 1
+        return removed
+
+
+def handle(
+    header: dict[str, Any], attachments: dict[str, Any], settings: Settings
+) -> tuple[dict[str, Any], dict[str, Any]]:
+    """Run one request; return (reply header, reply attachments). Never raises."""
+    rid = header.get("id")
+    name = header.get("op")
+    op = REGISTRY.get(name) if isinstance(name, str) else None
+    if op is None:
+        known = ", ".join(sorted(REGISTRY))
+        return protocol.error_header(
+            rid, protocol.UNKNOWN_OP, f"unknown operation {name!r}; known: {known}", "op"
+        ), {}
+    args = header.get("args") or {}
+    if not isinstance(args, dict):
+        return protocol.error_header(
+            rid, protocol.INVALID_INPUT, "args must be an object", "args"
+        ), {}
+    req = Request(op=name, args=args, attachments=attachments, settings=settings)
+    txn = Transaction() if op.mutating else None
+    t0 = time.perf_counter()
+    try:
+        result = op.func(req)
+    except Exception as exc:
+        if txn is not None:
+            txn.rollback()
+        return _error_reply(rid, name, exc), {}
+    result = dict(result or {})
+    result.setdefault("elapsed_ms", round((time.perf_counter() - t0) * 1e3, 3))
+    return {"id": rid, "ok": True, "result": result}, req.out_attachments
+
+
+def _error_reply(rid: Any, name: str, exc: Exception) -> dict[str, Any]:
+    if isinstance(exc, OpError):
+        return protocol.error_header(rid, exc.etype, exc.message, exc.field)
+    if isinstance(exc, LimitExceeded):
+        return protocol.error_header(rid, protocol.LIMIT_EXCEEDED, exc.message, exc.field)
+    if isinstance(exc, InvalidInput):
+        return protocol.error_header(rid, protocol.INVALID_INPUT, exc.message, exc.field)
+    if (
+        isinstance(exc, (RuntimeError, TypeError, ReferenceError))
+        and "bpy" in traceback.format_exc()
+    ):
+        log.warning("operation %s: Blender refused: %s", name, exc)
+        return protocol.error_header(rid, protocol.BLENDER_ERROR, f"Blender refused: {exc}")
+    log.error("operation %s failed:\n%s", name, traceback.format_exc())
+    return protocol.error_header(rid, protocol.INTERNAL, f"{type(exc).__name__}: {exc}")

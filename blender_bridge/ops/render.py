@@ -1,0 +1,223 @@
+"""render_views: real renders of chosen objects from automatically framed cameras.
+
+Headless Blender cannot do viewport renders (FACTS.md: render.opengl and GPUOffScreen fail in
+background mode), so a preview is a real render to a temporary PNG that is read back and sent
+as an attachment. The render happens in a temporary scene that links only the chosen objects
+and owns its camera, lights and world: the user's scene is not touched, and everything
+temporary is removed afterwards, also when the render fails.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import tempfile
+from typing import Any
+
+import bpy
+import numpy as np
+from mathutils import Matrix
+
+from .. import protocol
+from ..dispatch import OpError, Request, operation
+from ..scene import objects_named
+
+# Where each view's camera sits, as a direction from the target's centre, and its up vector.
+VIEWS: dict[str, tuple[tuple[float, float, float], tuple[float, float, float], bool]] = {
+    "front": ((0.0, -1.0, 0.0), (0.0, 0.0, 1.0), True),
+    "side": ((1.0, 0.0, 0.0), (0.0, 0.0, 1.0), True),
+    "top": ((0.0, 0.0, 1.0), (0.0, 1.0, 0.0), True),
+    "three_quarter": ((1.0, -1.0, 0.8), (0.0, 0.0, 1.0), False),
+}
+ENGINES = {"workbench": "BLENDER_WORKBENCH", "cycles": "CYCLES"}
+PERSPECTIVE_FOV = math.radians(40.0)
+
+
+def _bounds(objs: list[bpy.types.Object]) -> tuple[np.ndarray, float]:
+    """Centre and bounding-sphere radius of the objects' world-space bounding boxes."""
+    corners = []
+    for obj in objs:
+        m = np.array(obj.matrix_world)
+        bb = np.array([tuple(c) for c in obj.bound_box], dtype=np.float64)
+        corners.append(bb @ m[:3, :3].T + m[:3, 3])
+    pts = np.concatenate(corners) if corners else np.zeros((1, 3))
+    lo, hi = pts.min(axis=0), pts.max(axis=0)
+    centre = (lo + hi) / 2
+    radius = max(float(np.linalg.norm(hi - lo)) / 2, 1e-6)
+    return centre, radius
+
+
+def camera_matrix(eye: np.ndarray, target: np.ndarray, up: np.ndarray) -> Matrix:
+    """World matrix of a camera at eye looking at target (cameras look down local -Z)."""
+    z = eye - target
+    z /= np.linalg.norm(z)
+    x = np.cross(up, z)
+    if np.linalg.norm(x) < 1e-9:
+        x = np.cross([0.0, 1.0, 0.0], z)
+    x /= np.linalg.norm(x)
+    y = np.cross(z, x)
+    m = np.eye(4)
+    m[:3, 0], m[:3, 1], m[:3, 2], m[:3, 3] = x, y, z, eye
+    return Matrix(m.tolist())
+
+
+def frame_view(view: str, centre: np.ndarray, radius: float) -> dict[str, Any]:
+    """Camera placement for a view so the bounding sphere fits with a small margin."""
+    direction, up, ortho = VIEWS[view]
+    d = np.array(direction, dtype=np.float64)
+    d /= np.linalg.norm(d)
+    margin = 1.08
+    if ortho:
+        dist = radius * 3.0
+        scale = 2.0 * radius * margin
+    else:
+        dist = radius * margin / math.sin(PERSPECTIVE_FOV / 2)
+        scale = None
+    eye = centre + d * dist
+    return {
+        "view": view,
+        "location": eye.tolist(),
+        "target": centre.tolist(),
+        "up": list(up),
+        "type": "ORTHO" if ortho else "PERSP",
+        "ortho_scale": scale,
+        "fov_deg": None if ortho else math.degrees(PERSPECTIVE_FOV),
+        "clip_end": dist + 2.5 * radius,
+    }
+
+
+@operation("render_views")
+def render_views(req: Request) -> dict[str, Any]:
+    """Render the named objects (default: all) from each requested view; PNGs as attachments."""
+    a = req.args
+    names = a.get("objects")
+    scene = bpy.context.scene
+    if names is None:
+        objs = [o for o in scene.objects if o.type in {"MESH", "CURVE", "CURVES", "POINTCLOUD"}]
+    else:
+        objs = objects_named(names, "objects")
+    if not objs:
+        raise OpError(
+            protocol.INVALID_INPUT, "nothing to render: the scene has no geometry", "objects"
+        )
+    views = a.get("views") or ["three_quarter"]
+    for i, v in enumerate(views):
+        if v not in VIEWS:
+            raise OpError(
+                protocol.INVALID_INPUT, f"unknown view {v!r}; one of {sorted(VIEWS)}", f"views[{i}]"
+            )
+    size = int(a.get("size", 512))
+    if not 64 <= size <= 2048:
+        raise OpError(protocol.INVALID_INPUT, f"must be in 64..2048, got {size}", "size")
+    engine = a.get("engine", "workbench")
+    if engine not in ENGINES:
+        raise OpError(protocol.INVALID_INPUT, f"must be one of {sorted(ENGINES)}", "engine")
+    samples = int(a.get("samples", 16))
+    if not 1 <= samples <= 4096:
+        raise OpError(protocol.INVALID_INPUT, f"must be in 1..4096, got {samples}", "samples")
+
+    centre, radius = _bounds(objs)
+    made: list[tuple[Any, Any]] = []  # (collection, datablock) to remove afterwards
+    tmp = bpy.data.scenes.new("_bp_preview")
+    cameras = []
+    try:
+        for obj in objs:
+            tmp.collection.objects.link(obj)
+        _setup_scene(tmp, engine, size, samples, made)
+        if engine == "cycles":
+            _add_lights(tmp, centre, radius, made)
+        for view in views:
+            placement = frame_view(view, centre, radius)
+            cam_data = bpy.data.cameras.new(f"_bp_cam_{view}")
+            made.append((bpy.data.cameras, cam_data))
+            cam = bpy.data.objects.new(f"_bp_cam_{view}", cam_data)
+            made.append((bpy.data.objects, cam))
+            tmp.collection.objects.link(cam)
+            cam.matrix_world = camera_matrix(
+                np.array(placement["location"]), centre, np.array(placement["up"])
+            )
+            cam_data.type = placement["type"]
+            if placement["ortho_scale"]:
+                cam_data.ortho_scale = placement["ortho_scale"]
+            else:
+                cam_data.angle = PERSPECTIVE_FOV
+            cam_data.clip_start = max(radius * 1e-3, 1e-4)
+            cam_data.clip_end = placement["clip_end"]
+            tmp.camera = cam
+            req.out_attachments[f"view_{view}"] = _render_png(tmp)
+            cameras.append(placement)
+    finally:
+        bpy.data.scenes.remove(tmp)
+        for coll, block in reversed(made):
+            try:
+                coll.remove(block)
+            except ReferenceError:
+                pass
+    return {
+        "views": [c["view"] for c in cameras],
+        "cameras": cameras,
+        "size": size,
+        "engine": engine,
+        "objects": [o.name for o in objs],
+        "bounds_centre": centre.tolist(),
+        "bounds_radius": radius,
+    }
+
+
+def _setup_scene(scene: bpy.types.Scene, engine: str, size: int, samples: int, made: list) -> None:
+    r = scene.render
+    r.engine = ENGINES[engine]
+    r.resolution_x = r.resolution_y = size
+    r.resolution_percentage = 100
+    r.film_transparent = False
+    r.image_settings.file_format = "PNG"
+    r.image_settings.color_mode = "RGB"
+    world = bpy.data.worlds.new("_bp_world")
+    made.append((bpy.data.worlds, world))
+    world.color = (0.2, 0.21, 0.23)
+    scene.world = world
+    if engine == "workbench":
+        shading = scene.display.shading
+        shading.light = "STUDIO"
+        shading.color_type = "MATERIAL"
+        shading.show_cavity = False
+        scene.display.render_aa = "FXAA"
+    else:
+        scene.cycles.samples = samples
+        scene.cycles.device = "CPU"
+        world.use_nodes = True
+        bg = world.node_tree.nodes.get("Background")
+        if bg is not None:
+            bg.inputs["Color"].default_value = (0.2, 0.21, 0.23, 1.0)
+            bg.inputs["Strength"].default_value = 0.6
+
+
+def _add_lights(scene: bpy.types.Scene, centre: np.ndarray, radius: float, made: list) -> None:
+    """A key sun and a fill area light: neutral lighting for Cycles previews."""
+    sun = bpy.data.lights.new("_bp_sun", "SUN")
+    sun.energy = 3.0
+    made.append((bpy.data.lights, sun))
+    obj = bpy.data.objects.new("_bp_sun", sun)
+    made.append((bpy.data.objects, obj))
+    scene.collection.objects.link(obj)
+    obj.matrix_world = camera_matrix(
+        centre + np.array([1.0, -2.0, 3.0]) * radius, centre, np.array([0, 0, 1.0])
+    )
+
+
+def _render_png(scene: bpy.types.Scene) -> bytes:
+    fd, path = tempfile.mkstemp(suffix=".png", prefix="bp_render_")
+    os.close(fd)
+    try:
+        scene.render.filepath = path
+        bpy.ops.render.render(write_still=True, scene=scene.name)
+        with open(path, "rb") as f:
+            data = f.read()
+    finally:
+        try:
+            os.remove(path)
+        except OSError:
+            pass
+    if not data.startswith(b"\x89PNG"):
+        raise OpError(protocol.BLENDER_ERROR, "the render produced no PNG")
+    return data

@@ -1,0 +1,106 @@
+"""Scene operations: status, listing, inspecting, deleting, clearing, reading arrays back."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import bpy
+import numpy as np
+
+from recipes.measure import mesh_stats
+
+from ..dispatch import REGISTRY, Request, operation
+from ..meshes import get_recipe, read_mesh
+from ..scene import object_named, object_report, objects_named
+
+
+@operation("ping")
+def ping(req: Request) -> dict[str, Any]:
+    """Liveness and versions."""
+    return {
+        "pong": True,
+        "blender": bpy.app.version_string,
+        "background": bool(bpy.app.background),
+        "bridge": req.settings.version,
+        "operations": sorted(REGISTRY),
+        "max_vertices": req.settings.max_vertices,
+        "out_dir": str(req.settings.out_dir),
+    }
+
+
+@operation("scene_info")
+def scene_info(req: Request) -> dict[str, Any]:
+    """Every object with its type, vertex/face counts and whether it has a recipe."""
+    objs = []
+    for obj in bpy.context.scene.objects:
+        entry: dict[str, Any] = {
+            "name": obj.name,
+            "type": obj.type,
+            "has_recipe": get_recipe(obj) is not None,
+        }
+        if obj.type == "MESH":
+            entry["vertices"] = len(obj.data.vertices)
+            entry["faces"] = len(obj.data.polygons)
+        objs.append(entry)
+    return {"scene": bpy.context.scene.name, "objects": objs, "count": len(objs)}
+
+
+@operation("object_info")
+def object_info(req: Request) -> dict[str, Any]:
+    """One object's statistics, materials and recorded recipe."""
+    return object_report(object_named(req.args.get("name")), with_recipe=True)
+
+
+@operation("delete_objects", mutating=True)
+def delete_objects(req: Request) -> dict[str, Any]:
+    """Delete the named objects (all or none: every name is checked first) and their meshes."""
+    objs = objects_named(req.args.get("names"))
+    names = [o.name for o in objs]
+    for obj in objs:
+        data = obj.data
+        bpy.data.objects.remove(obj, do_unlink=True)
+        if data is not None and data.users == 0:
+            getattr(bpy.data, _data_collection(data)).remove(data)
+    return {"deleted": names}
+
+
+@operation("clear_scene", mutating=True)
+def clear_scene(req: Request) -> dict[str, Any]:
+    """Remove every object and orphaned datablock: an empty scene."""
+    objs = list(bpy.context.scene.objects)
+    bpy.data.batch_remove(objs)
+    # Meshes, materials and images no object uses any more go too (works in the GUI as well,
+    # where resetting to factory settings would also reset the user's interface).
+    bpy.data.orphans_purge(do_local_ids=True, do_linked_ids=False, do_recursive=True)
+    return {"deleted": len(objs)}
+
+
+@operation("mesh_arrays")
+def mesh_arrays_op(req: Request) -> dict[str, Any]:
+    """The object's evaluated world-space mesh as attachments (for checks and export)."""
+    obj = object_named(req.args.get("name"))
+    arrays = read_mesh(obj)
+    req.out_attachments.update(
+        vertices=arrays.vertices,
+        corner_verts=arrays.corner_verts,
+        face_starts=arrays.face_starts,
+        face_sizes=arrays.face_sizes,
+        edges=arrays.edges,
+        material_indices=(
+            arrays.material_indices
+            if arrays.material_indices is not None
+            else np.zeros(0, np.int32)
+        ),
+    )
+    return {"name": obj.name, "stats": mesh_stats(arrays)}
+
+
+def _data_collection(data: bpy.types.ID) -> str:
+    return {
+        "MESH": "meshes",
+        "CURVE": "curves",
+        "CURVES": "hair_curves",
+        "POINTCLOUD": "pointclouds",
+        "CAMERA": "cameras",
+        "LIGHT": "lights",
+    }.get(data.id_type, "meshes")

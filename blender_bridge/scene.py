@@ -1,0 +1,56 @@
+"""Scene look-ups and reports shared by operations: objects by name, and what an object is."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import bpy
+
+from recipes.measure import mesh_stats
+
+from . import protocol
+from .dispatch import OpError, not_found
+from .meshes import get_recipe, read_mesh
+
+MAX_NAME = 63  # Blender's ID name limit (bytes)
+
+
+def object_named(name: Any, field: str = "name") -> bpy.types.Object:
+    """The scene object called name, or a not_found error naming the field."""
+    if not isinstance(name, str) or not name:
+        raise OpError(protocol.INVALID_INPUT, "must be a non-empty object name", field)
+    obj = bpy.context.scene.objects.get(name)
+    if obj is None:
+        raise not_found(name, field)
+    return obj
+
+
+def objects_named(names: Any, field: str = "names") -> list[bpy.types.Object]:
+    """Every named object (all must exist; nothing is done when one is missing)."""
+    if not isinstance(names, list):
+        raise OpError(protocol.INVALID_INPUT, "must be a list of object names", field)
+    return [object_named(n, f"{field}[{i}]") for i, n in enumerate(names)]
+
+
+def new_name(value: Any, default: str, field: str = "name") -> str:
+    """A requested object name, checked (Blender may still add .001 when it is taken)."""
+    name = default if value in (None, "") else value
+    if not isinstance(name, str) or len(name.encode("utf-8")) > MAX_NAME:
+        raise OpError(
+            protocol.INVALID_INPUT, f"must be a string of at most {MAX_NAME} bytes", field
+        )
+    return name
+
+
+def object_report(obj: bpy.types.Object, with_recipe: bool = False) -> dict[str, Any]:
+    """Name, type and, for meshes, the statistics of the evaluated mesh in world space."""
+    out: dict[str, Any] = {"name": obj.name, "type": obj.type}
+    if obj.type == "MESH":
+        out["stats"] = mesh_stats(read_mesh(obj))
+        out["materials"] = [m.name if m else None for m in obj.data.materials]
+    elif obj.type in {"CURVE", "CURVES", "POINTCLOUD"}:
+        out["stats"] = None
+    if with_recipe:
+        out["recipe"] = get_recipe(obj)
+        out["location"] = list(obj.location)
+    return out

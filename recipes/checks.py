@@ -1,0 +1,85 @@
+"""Input checks shared by every recipe: each raises InvalidInput naming the field and limit."""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from .errors import InvalidInput, LimitExceeded
+
+#: Default cap on the vertices one result may hold (configurable per call by the bridge).
+DEFAULT_MAX_VERTICES = 5_000_000
+
+
+def points(value: Any, field: str, min_count: int = 1, dims: int = 3) -> np.ndarray:
+    """value as a finite float64 array (n, dims) with n >= min_count."""
+    try:
+        arr = np.asarray(value, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise InvalidInput(field, f"must be a list of {dims}D points ({exc})") from None
+    if arr.ndim != 2 or arr.shape[1] != dims:
+        raise InvalidInput(field, f"must be a list of {dims}D points, got shape {arr.shape}")
+    if len(arr) < min_count:
+        raise InvalidInput(field, f"needs at least {min_count} points, got {len(arr)}")
+    bad = ~np.isfinite(arr).all(axis=1)
+    if bad.any():
+        raise InvalidInput(f"{field}[{int(np.argmax(bad))}]", "coordinates must be finite numbers")
+    return arr
+
+
+def number(
+    value: Any,
+    field: str,
+    lo: float | None = None,
+    hi: float | None = None,
+    lo_open: bool = False,
+    hi_open: bool = False,
+) -> float:
+    """value as a finite float within [lo, hi] (open ends where asked)."""
+    try:
+        x = float(value)
+    except (TypeError, ValueError):
+        raise InvalidInput(field, f"must be a number, got {value!r}") from None
+    if not math.isfinite(x):
+        raise InvalidInput(field, f"must be finite, got {x}")
+    if lo is not None and (x < lo or (lo_open and x == lo)):
+        raise InvalidInput(field, f"must be {'>' if lo_open else '>='} {lo:g}, got {x:g}")
+    if hi is not None and (x > hi or (hi_open and x == hi)):
+        raise InvalidInput(field, f"must be {'<' if hi_open else '<='} {hi:g}, got {x:g}")
+    return x
+
+
+def integer(value: Any, field: str, lo: int | None = None, hi: int | None = None) -> int:
+    """value as an int within [lo, hi]."""
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
+        if isinstance(value, float) and value.is_integer():
+            value = int(value)
+        else:
+            raise InvalidInput(field, f"must be an integer, got {value!r}")
+    x = int(value)
+    if (lo is not None and x < lo) or (hi is not None and x > hi):
+        raise InvalidInput(field, f"must be in {lo}..{hi}, got {x}")
+    return x
+
+
+def positive_array(value: Any, field: str, n: int) -> np.ndarray:
+    """value as n finite values > 0 (a scalar is broadcast)."""
+    arr = np.asarray(value, dtype=np.float64)
+    if arr.ndim == 0:
+        arr = np.full(n, float(arr))
+    if arr.shape != (n,):
+        raise InvalidInput(field, f"needs {n} values (one per point), got {arr.size}")
+    bad = ~(np.isfinite(arr) & (arr > 0))
+    if bad.any():
+        i = int(np.argmax(bad))
+        raise InvalidInput(f"{field}[{i}]", f"must be a finite number > 0, got {arr[i]:g}")
+    return arr
+
+
+def vertex_cap(count: int, cap: int | None, field: str = "result") -> None:
+    """Refuse a result of count vertices over cap, before anything large is allocated."""
+    cap = DEFAULT_MAX_VERTICES if cap is None else cap
+    if count > cap:
+        raise LimitExceeded(field, f"would create {count:,} vertices, over the cap of {cap:,}")

@@ -1,0 +1,162 @@
+"""Mesh statistics that prove what a tool made: counts, extent, area, volume, manifoldness.
+
+One function, used for every mesh the product reports on: the bridge reads a Blender mesh
+into MeshArrays (after booleans and modifiers) and calls `mesh_stats`; core tests call it on
+recipe output directly. Every claim ("watertight") is computed here from the topology.
+
+Definitions (as in Blender's "Select Non-Manifold" and the MANIFOLD boolean's requirements):
+- boundary edge: used by exactly one face; non-manifold edge: used by three or more faces;
+- consistently oriented: every edge used by two faces is traversed once in each direction;
+- non-manifold vertex: its faces form more than one fan (a "bowtie");
+- manifold: no non-manifold edge or vertex, consistently oriented (boundaries allowed);
+- watertight: manifold with no boundary edge (a closed surface), so its volume is defined.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
+
+from .mesh import MeshArrays
+
+
+def _components(n_nodes: int, a: np.ndarray, b: np.ndarray) -> tuple[int, np.ndarray]:
+    """Connected components of an undirected graph given by edge endpoint arrays."""
+    g = coo_matrix((np.ones(len(a), np.int8), (a, b)), shape=(n_nodes, n_nodes))
+    return connected_components(g, directed=False)
+
+
+def _fan_triangles(mesh: MeshArrays) -> np.ndarray:
+    """Every polygon as a fan from its first corner: (t, 3) vertex indices."""
+    sizes = mesh.face_sizes.astype(np.int64)
+    n_tri = np.maximum(sizes - 2, 0)
+    face_of_tri = np.repeat(np.arange(len(sizes)), n_tri)
+    # Position of each triangle within its face's fan: 0, 1, ..., size - 3.
+    first_tri = np.concatenate([[0], np.cumsum(n_tri)[:-1]])
+    local = np.arange(int(n_tri.sum())) - first_tri[face_of_tri]
+    start = mesh.face_starts.astype(np.int64)[face_of_tri]
+    cv = mesh.corner_verts
+    return np.stack([cv[start], cv[start + local + 1], cv[start + local + 2]], axis=1)
+
+
+def mesh_stats(mesh: MeshArrays, volume_always: bool = False) -> dict[str, Any]:
+    """Statistics of a polygon (and/or wire) mesh.
+
+    Returns a JSON-ready dict: vertices, edges, faces, triangles, bbox_min, bbox_max,
+    dimensions (model units), area (units^2), volume (units^3, signed by orientation; None
+    unless watertight, or always when volume_always), boundary_edges, non_manifold_edges,
+    non_manifold_vertices, wire_edges, loose_vertices, degenerate_faces, inconsistent_edges,
+    parts (connected pieces), closed_shells (pieces that are themselves watertight),
+    is_manifold, watertight.
+    """
+    v = mesh.vertices.astype(np.float64)
+    nv = len(v)
+    sizes = mesh.face_sizes.astype(np.int64)
+    nf = len(sizes)
+    starts = mesh.face_starts.astype(np.int64)
+    cv = mesh.corner_verts.astype(np.int64)
+    nc = len(cv)
+
+    # Directed edge of every corner: this corner's vertex to the next corner's in its face.
+    face_of_corner = np.repeat(np.arange(nf), sizes)
+    corner = np.arange(nc)
+    nxt = corner + 1
+    wrap = nxt == (starts + sizes)[face_of_corner]
+    nxt[wrap] = starts[face_of_corner[wrap]]
+    a, b = cv, cv[nxt]
+    lo, hi = np.minimum(a, b), np.maximum(a, b)
+    key = lo * max(nv, 1) + hi
+    ukey, inv, counts = np.unique(key, return_inverse=True, return_counts=True)
+    inv = inv.ravel()
+    n_face_edges = len(ukey)
+    forward = np.bincount(inv, weights=(a < b), minlength=n_face_edges)
+    boundary = int((counts == 1).sum())
+    non_manifold_e = int((counts > 2).sum())
+    inconsistent = int(((counts == 2) & (forward != 1)).sum())
+
+    # Wire edges: given edges that no face uses.
+    wire = mesh.edges.astype(np.int64)
+    if len(wire):
+        wkey = np.unique(
+            np.minimum(wire[:, 0], wire[:, 1]) * max(nv, 1) + np.maximum(wire[:, 0], wire[:, 1])
+        )
+        wire_keys = np.setdiff1d(wkey, ukey, assume_unique=True)
+    else:
+        wire_keys = np.zeros(0, np.int64)
+    n_wire = len(wire_keys)
+
+    # Non-manifold vertices: join, at each corner's vertex, the half-edge nodes of the two
+    # edges that meet there; a vertex whose nodes fall into several groups has several fans.
+    prev = corner - 1
+    first = prev < starts[face_of_corner]
+    prev[first] = (starts + sizes - 1)[face_of_corner[first]]
+    e_out = inv  # edge corner -> next, incident to cv[corner] as its endpoint
+    e_in = inv[prev]  # edge prev -> corner
+    node_out = e_out * 2 + (cv != lo[corner]).astype(np.int64)
+    lo_in = lo[prev]
+    node_in = e_in * 2 + (cv != lo_in).astype(np.int64)
+    nm_vertices = 0
+    if nc:
+        _, labels = _components(2 * n_face_edges, node_in, node_out)
+        pairs = np.unique(cv * (2 * n_face_edges) + labels[node_out])
+        fans = np.bincount(pairs // (2 * n_face_edges), minlength=nv)
+        nm_vertices = int((fans > 1).sum())
+
+    # Connected pieces over face edges and wire edges; loose vertices are pieces of their own.
+    ea = np.concatenate([lo if nc else np.zeros(0, np.int64), wire_keys // max(nv, 1)])
+    eb = np.concatenate([hi if nc else np.zeros(0, np.int64), wire_keys % max(nv, 1)])
+    used = np.zeros(nv, bool)
+    used[ea] = True
+    used[eb] = True
+    loose_vertices = int(nv - used.sum())
+    n_parts, part = _components(nv, ea, eb) if nv else (0, np.zeros(0, np.int64))
+    n_parts = int(n_parts) - loose_vertices
+
+    tris = _fan_triangles(mesh)
+    p0, p1, p2 = v[tris[:, 0]], v[tris[:, 1]], v[tris[:, 2]]
+    cross = np.cross(p1 - p0, p2 - p0)
+    tri_area = 0.5 * np.linalg.norm(cross, axis=1)
+    tri_face = np.repeat(np.arange(nf), np.maximum(sizes - 2, 0))
+    face_area = np.bincount(tri_face, weights=tri_area, minlength=nf)
+    extent = float(np.ptp(v, axis=0).max()) if nv else 0.0
+    degenerate = int((face_area <= 1e-12 * max(extent, 1e-30) ** 2).sum())
+    tri_vol = np.einsum("ij,ij->i", p0, np.cross(p1, p2)) / 6.0
+
+    # Closed shells: face-connected pieces whose own edges are all used twice, consistently.
+    closed_shells = 0
+    if nf:
+        piece_of_face = part[cv[starts]]
+        bad_edge = (counts != 2) | (forward != 1)
+        bad_piece = np.zeros(nv, bool)
+        bad_piece[part[lo[bad_edge[inv]]]] = True
+        face_pieces = np.unique(piece_of_face)
+        closed_shells = int((~bad_piece[face_pieces]).sum())
+
+    is_manifold = bool(nf > 0 and non_manifold_e == 0 and nm_vertices == 0 and inconsistent == 0)
+    watertight = bool(is_manifold and boundary == 0)
+    volume = float(tri_vol.sum()) if (watertight or volume_always) and nf else None
+    return {
+        "vertices": nv,
+        "edges": int(n_face_edges + n_wire),
+        "faces": nf,
+        "triangles": len(tris),
+        "bbox_min": v.min(axis=0).tolist() if nv else [0.0, 0.0, 0.0],
+        "bbox_max": v.max(axis=0).tolist() if nv else [0.0, 0.0, 0.0],
+        "dimensions": np.ptp(v, axis=0).tolist() if nv else [0.0, 0.0, 0.0],
+        "area": float(tri_area.sum()),
+        "volume": volume,
+        "boundary_edges": boundary,
+        "non_manifold_edges": non_manifold_e,
+        "non_manifold_vertices": nm_vertices,
+        "inconsistent_edges": inconsistent,
+        "wire_edges": int(n_wire),
+        "loose_vertices": loose_vertices,
+        "degenerate_faces": degenerate,
+        "parts": n_parts,
+        "closed_shells": closed_shells,
+        "is_manifold": is_manifold,
+        "watertight": watertight,
+    }

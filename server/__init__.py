@@ -1,0 +1,1 @@
+"""The MCP server (stdio): pydantic-typed tools that drive a Blender bridge. Never imports bpy."""

@@ -1,0 +1,201 @@
+"""The server's bridge: a headless Blender child it owns, or a running bridge it attaches to.
+
+The child is `python -m blender_bridge` on a free port with a fresh token (passed in its
+environment). Its stdout and stderr go to a log file, never to our stdout, which belongs to
+MCP (Blender writes to fd 1). When the child dies, the call that hit the crash gets a clear
+error and the next call finds a fresh bridge.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import os
+import secrets
+import subprocess
+import tempfile
+import threading
+import time
+from pathlib import Path
+from typing import Any
+
+from blender_bridge import protocol
+
+from .bridge_client import BridgeClient, BridgeConnectionError, BridgeError
+from .config import Settings
+
+log = logging.getLogger(__name__)
+
+START_TIMEOUT = 120.0  # seconds for a cold `import bpy` plus factory reset on a slow machine
+REPO_ROOT = Path(__file__).resolve().parent.parent
+
+
+class BridgeProcess:
+    """A headless bridge child process."""
+
+    def __init__(self, settings: Settings) -> None:
+        self.settings = settings
+        self.proc: subprocess.Popen[bytes] | None = None
+        self.token = ""
+        self.port = 0
+        self.starts = 0
+
+    def start(self) -> None:
+        s = self.settings
+        s.log_dir.mkdir(parents=True, exist_ok=True)
+        self.token = secrets.token_urlsafe(32)
+        ready = Path(tempfile.mkdtemp(prefix="bp_ready_")) / "ready.json"
+        env = dict(os.environ, BP_TOKEN=self.token)
+        env.pop("BP_BRIDGE_TOKEN", None)
+        # The bridge imports our packages: make sure it finds this checkout's.
+        env["PYTHONPATH"] = os.pathsep.join(filter(None, [str(REPO_ROOT), env.get("PYTHONPATH")]))
+        log_path = s.log_dir / "bridge.log"
+        with open(log_path, "ab") as logf:
+            self.proc = subprocess.Popen(
+                [
+                    s.blender_python,
+                    "-m",
+                    "blender_bridge",
+                    "--port",
+                    "0",
+                    "--ready-file",
+                    str(ready),
+                    "--out-dir",
+                    str(s.out_dir),
+                    "--max-vertices",
+                    str(s.max_vertices),
+                ],
+                stdin=subprocess.DEVNULL,
+                stdout=logf,
+                stderr=subprocess.STDOUT,
+                env=env,
+                cwd=str(s.out_dir),
+                start_new_session=True,
+            )
+        self.starts += 1
+        deadline = time.monotonic() + START_TIMEOUT
+        while time.monotonic() < deadline:
+            if self.proc.poll() is not None:
+                raise BridgeError(
+                    protocol.BRIDGE_CRASHED,
+                    f"the headless Blender exited with code {self.proc.returncode} while starting; see {log_path}",
+                )
+            if ready.exists():
+                try:
+                    self.port = int(json.loads(ready.read_text())["port"])
+                    break
+                except (ValueError, KeyError):
+                    pass  # written but not yet complete
+            time.sleep(0.05)
+        else:
+            self.stop()
+            raise BridgeError(
+                protocol.TIMEOUT,
+                f"the headless Blender did not start in {START_TIMEOUT:g} s; see {log_path}",
+            )
+        ready.unlink(missing_ok=True)
+        ready.parent.rmdir()
+        log.info("bridge started: pid %d port %d", self.proc.pid, self.port)
+
+    def alive(self) -> bool:
+        return self.proc is not None and self.proc.poll() is None
+
+    def stop(self) -> None:
+        if self.proc is None:
+            return
+        if self.proc.poll() is None:
+            self.proc.terminate()
+            try:
+                self.proc.wait(timeout=10)
+            except subprocess.TimeoutExpired:
+                self.proc.kill()
+                self.proc.wait(timeout=10)
+        self.proc = None
+
+
+class Bridge:
+    """What the tools call: `call(op, args)`, with crash detection and restart."""
+
+    def __init__(self, settings: Settings) -> None:
+        self.settings = settings
+        self.process: BridgeProcess | None = None if settings.attach else BridgeProcess(settings)
+        self.client: BridgeClient | None = None
+        self._lock = threading.Lock()
+        self.restarts = 0
+
+    def _ensure(self) -> BridgeClient:
+        with self._lock:
+            if self.process is not None and not self.process.alive():
+                if self.client is not None:
+                    self.client.close()
+                    self.client = None
+                self.process.start()
+            if self.client is None:
+                s = self.settings
+                if self.process is not None:
+                    self.client = BridgeClient(
+                        "127.0.0.1", self.process.port, self.process.token, s.call_timeout
+                    )
+                else:
+                    self.client = BridgeClient(
+                        s.bridge_host or "127.0.0.1",
+                        int(s.bridge_port or 0),
+                        s.bridge_token or "",
+                        s.call_timeout,
+                    )
+            return self.client
+
+    def start(self) -> dict[str, Any]:
+        """Start (or reach) the bridge now and return its ping."""
+        result, _ = self.call("ping")
+        return result
+
+    def call(
+        self,
+        op: str,
+        args: dict[str, Any] | None = None,
+        attachments: dict[str, Any] | None = None,
+        timeout: float | None = None,
+    ) -> tuple[dict[str, Any], dict[str, Any]]:
+        client = self._ensure()
+        try:
+            return client.call(op, args, attachments, timeout)
+        except BridgeConnectionError as exc:
+            with self._lock:
+                client.close()
+                self.client = None
+                died = self.process is not None and not self.process.alive()
+            if died:
+                self.restarts += 1
+                log.warning("bridge died during %s; restarting", op)
+                try:
+                    self._ensure()
+                except BridgeError as start_exc:
+                    log.error("bridge restart failed: %s", start_exc)
+                raise BridgeError(
+                    protocol.BRIDGE_CRASHED,
+                    f"the headless Blender crashed during {op}; it has been restarted with an "
+                    "empty scene. Rebuild what you need and retry.",
+                ) from None
+            raise BridgeError(exc.etype, exc.message, exc.field) from None
+        except BridgeError as exc:
+            if exc.etype == protocol.TIMEOUT and self.process is not None:
+                # The child may be stuck in a long operation: replace it so the next call
+                # gets an answer.
+                with self._lock:
+                    self.process.stop()
+                    self.client = None
+                self.restarts += 1
+            raise
+
+    def stop(self) -> None:
+        with self._lock:
+            if self.client is not None:
+                try:
+                    self.client.call("shutdown", timeout=5) if self.process is not None else None
+                except BridgeError:
+                    pass
+                self.client.close()
+                self.client = None
+            if self.process is not None:
+                self.process.stop()

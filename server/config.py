@@ -1,0 +1,49 @@
+"""Server settings, from environment variables (MCP clients pass env when they launch us)."""
+
+from __future__ import annotations
+
+import os
+import sys
+from dataclasses import dataclass, field
+from pathlib import Path
+
+
+@dataclass
+class Settings:
+    """Where files go, which bridge to use, and the limits of a call.
+
+    BP_OUT_DIR          output directory for exports, previews and logs (default ./out)
+    BP_BRIDGE_HOST/PORT/TOKEN  attach to a running bridge instead of starting one
+    BP_BLENDER_PYTHON   the Python that has the bpy wheel (default: this interpreter)
+    BP_MAX_VERTICES     cap on the vertices of one result (default 5,000,000)
+    BP_CALL_TIMEOUT     seconds one bridge call may take (default 300)
+    """
+
+    out_dir: Path = field(
+        default_factory=lambda: Path(os.environ.get("BP_OUT_DIR", "out")).resolve()
+    )
+    bridge_host: str | None = field(default_factory=lambda: os.environ.get("BP_BRIDGE_HOST"))
+    bridge_port: int | None = field(
+        default_factory=lambda: (
+            int(os.environ["BP_BRIDGE_PORT"]) if os.environ.get("BP_BRIDGE_PORT") else None
+        )
+    )
+    bridge_token: str | None = field(default_factory=lambda: os.environ.get("BP_BRIDGE_TOKEN"))
+    blender_python: str = field(
+        default_factory=lambda: os.environ.get("BP_BLENDER_PYTHON", sys.executable)
+    )
+    max_vertices: int = field(
+        default_factory=lambda: int(os.environ.get("BP_MAX_VERTICES", "5000000"))
+    )
+    call_timeout: float = field(
+        default_factory=lambda: float(os.environ.get("BP_CALL_TIMEOUT", "300"))
+    )
+
+    @property
+    def attach(self) -> bool:
+        """True when a running bridge was named: the server must not start its own."""
+        return bool(self.bridge_port)
+
+    @property
+    def log_dir(self) -> Path:
+        return self.out_dir / "logs"
