@@ -1,0 +1,58 @@
+"""The MCP server: every declared tool registered on the SDK's MCPServer, over one bridge."""
+
+from __future__ import annotations
+
+import importlib
+import pkgutil
+from collections.abc import AsyncIterator
+from contextlib import asynccontextmanager
+
+from mcp.server.mcpserver import MCPServer
+
+from recipes import __version__
+
+from . import tools
+from .bridge import Bridge
+from .config import Settings
+from .tools.base import TOOLS, make_function
+
+INSTRUCTIONS = """\
+Procedural modeling in a real Blender. Units are metres. Typical loop: build a shape
+(build_vessel, ...), read the statistics in the result (watertight, volume, boundary edges),
+look at render_preview, fix by calling the tool again with changed arguments, then
+export_scene. Errors name the field and the limit; a failed call leaves the scene unchanged."""
+
+
+def load_tools() -> None:
+    """Import every module in server/tools so each declares its tools."""
+    for info in pkgutil.iter_modules(tools.__path__):
+        importlib.import_module(f"{tools.__name__}.{info.name}")
+
+
+def create_server(settings: Settings | None = None, bridge: Bridge | None = None) -> MCPServer:
+    settings = settings or Settings()
+    settings.out_dir.mkdir(parents=True, exist_ok=True)
+    bridge = bridge or Bridge(settings)
+
+    @asynccontextmanager
+    async def lifespan(_: MCPServer) -> AsyncIterator[None]:
+        try:
+            yield None
+        finally:
+            bridge.stop()
+
+    server = MCPServer(
+        name="blender-procedural", version=__version__, instructions=INSTRUCTIONS, lifespan=lifespan
+    )
+    load_tools()
+    for spec in TOOLS.values():
+        server.add_tool(
+            make_function(spec, bridge, settings),
+            name=spec.name,
+            title=spec.annotations.title,
+            description=spec.description,
+            annotations=spec.annotations,
+            structured_output=True,
+        )
+    server.bridge = bridge  # type: ignore[attr-defined]  (for the CLI and tests)
+    return server

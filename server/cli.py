@@ -1,0 +1,51 @@
+"""`blender-procedural serve` (what MCP clients launch) and `blender-procedural demo`."""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import sys
+
+from .config import Settings
+
+
+def _log_to_file(settings: Settings) -> None:
+    # stdout belongs to MCP: log to a file (and warnings to stderr).
+    settings.log_dir.mkdir(parents=True, exist_ok=True)
+    logging.basicConfig(
+        level=logging.INFO,
+        filename=settings.log_dir / "server.log",
+        format="%(asctime)s %(name)s %(levelname)s %(message)s",
+    )
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(
+        prog="blender-procedural", description="Procedural modeling MCP server for Blender"
+    )
+    sub = p.add_subparsers(dest="command", required=True)
+    serve = sub.add_parser("serve", help="run the MCP server on stdio (what MCP clients launch)")
+    serve.add_argument("--out-dir", help="output directory (default $BP_OUT_DIR or ./out)")
+    demo = sub.add_parser("demo", help="build, measure, render and export a showcase scene")
+    demo.add_argument("--out-dir", help="output directory (default ./out)")
+    args = p.parse_args(argv)
+
+    settings = Settings()
+    if args.out_dir:
+        from pathlib import Path
+
+        settings.out_dir = Path(args.out_dir).resolve()
+    settings.out_dir.mkdir(parents=True, exist_ok=True)
+    _log_to_file(settings)
+    if args.command == "serve":
+        from .app import create_server
+
+        create_server(settings).run("stdio")
+        return 0
+    from .demo import run_demo
+
+    return run_demo(settings)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

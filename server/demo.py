@@ -1,0 +1,86 @@
+"""The showcase: build, measure, render and export a scene through the real MCP tools."""
+
+from __future__ import annotations
+
+import asyncio
+import math
+from typing import Any
+
+from mcp import Client
+
+from .app import create_server
+from .config import Settings
+
+
+def showcase_calls() -> list[tuple[str, dict[str, Any]]]:
+    """The demo's tool calls: an S-shaped tapered vessel, a torus knot, an oval-section tube."""
+    n = 80
+    s_curve = [
+        [0.25 * math.sin(2 * math.pi * t), 0.6 * t, 0.12 * math.sin(math.pi * t)]
+        for t in (i / (n - 1) for i in range(n))
+    ]
+    # The catalogue's coronary taper, 1 - 0.6 t, on a larger vessel.
+    radii = [0.05 * (1.0 - 0.6 * i / (n - 1)) for i in range(n)]
+    knot = []
+    for i in range(300):  # (2, 3) torus knot
+        u = 2 * math.pi * i / 300
+        r = 0.25 * (2 + math.cos(3 * u))
+        knot.append(
+            [r * math.cos(2 * u) + 1.2, r * math.sin(2 * u) + 0.3, -0.25 * math.sin(3 * u) + 0.3]
+        )
+    oval = [[math.cos(a), 0.4 * math.sin(a)] for a in (2 * math.pi * k / 24 for k in range(24))]
+    handle = [
+        [-1.0 + 0.35 * math.cos(math.pi * t), 0.3, 0.1 + 0.5 * math.sin(math.pi * t)]
+        for t in (i / 40 for i in range(41))
+    ]
+    return [
+        ("build_vessel", {"spine": s_curve, "radii": radii, "segments": 24, "name": "S_Vessel"}),
+        (
+            "build_vessel",
+            {"spine": knot, "radius": 0.06, "segments": 16, "closed": True, "name": "TorusKnot"},
+        ),
+        ("build_vessel", {"spine": handle, "section": oval, "radius": 0.06, "name": "OvalHandle"}),
+    ]
+
+
+def _table(rows: list[dict[str, Any]]) -> str:
+    head = f"{'object':<12} {'verts':>7} {'faces':>7} {'watertight':>10} {'volume m^3':>12} {'area m^2':>10} {'boundary':>8} {'non-mf':>6}"
+    lines = [head, "-" * len(head)]
+    for r in rows:
+        s = r["stats"]
+        vol = f"{s['volume']:.6f}" if s["volume"] is not None else "-"
+        lines.append(
+            f"{r['name']:<12} {s['vertices']:>7} {s['faces']:>7} {s['watertight']!s:>10} {vol:>12} "
+            f"{s['area']:>10.4f} {s['boundary_edges']:>8} {s['non_manifold_edges']:>6}"
+        )
+    return "\n".join(lines)
+
+
+async def _run(settings: Settings) -> int:
+    server = create_server(settings)
+    async with Client(server) as client:
+        await client.call_tool("clear_scene", {})
+        rows = []
+        for name, args in showcase_calls():
+            res = await client.call_tool(name, args)
+            if res.is_error:
+                print(f"{name} failed: {res.content[0].text}")
+                return 1
+            rows.append(res.structured_content)
+        print(_table(rows))
+        prev = await client.call_tool(
+            "render_preview", {"view": "sheet", "size": 1024, "save_path": "demo_preview.png"}
+        )
+        print(prev.content[0].text, "->", prev.structured_content["saved_path"])
+        for fmt in ("glb", "blend"):
+            res = await client.call_tool("export_scene", {"format": fmt, "path": f"demo.{fmt}"})
+            if res.is_error:
+                print(f"export {fmt} failed: {res.content[0].text}")
+                return 1
+            print(res.content[0].text)
+    print(f"outputs in {settings.out_dir}")
+    return 0
+
+
+def run_demo(settings: Settings) -> int:
+    return asyncio.run(_run(settings))

@@ -1,0 +1,43 @@
+"""Preview images on the server side: 2x2 contact sheets and size limits for MCP messages."""
+
+from __future__ import annotations
+
+import io
+
+from PIL import Image, ImageDraw
+
+#: MCP clients cap a message at about 1 MB and base64 adds a third: stay well under.
+MAX_IMAGE_BYTES = 600_000
+
+
+def compose_sheet(pngs: list[bytes], labels: list[str], tile: int) -> bytes:
+    """Tiles (each resized to tile x tile) in a 2-column grid with a label each, as PNG."""
+    cols = 2
+    rows = (len(pngs) + cols - 1) // cols
+    sheet = Image.new("RGB", (cols * tile, rows * tile), (40, 42, 46))
+    draw = ImageDraw.Draw(sheet)
+    for i, (png, label) in enumerate(zip(pngs, labels)):
+        im = Image.open(io.BytesIO(png)).convert("RGB").resize((tile, tile), Image.LANCZOS)
+        x, y = (i % cols) * tile, (i // cols) * tile
+        sheet.paste(im, (x, y))
+        draw.text((x + 6, y + 4), label, fill=(235, 235, 235))
+    return to_png(sheet)
+
+
+def to_png(im: Image.Image) -> bytes:
+    buf = io.BytesIO()
+    im.save(buf, format="PNG", optimize=True)
+    return buf.getvalue()
+
+
+def fit(png: bytes, max_bytes: int = MAX_IMAGE_BYTES) -> bytes:
+    """The PNG itself, or downscaled by steps of 0.8 until it is under max_bytes."""
+    if len(png) <= max_bytes:
+        return png
+    im = Image.open(io.BytesIO(png)).convert("RGB")
+    while True:
+        w, h = im.size
+        im = im.resize((max(int(w * 0.8), 32), max(int(h * 0.8), 32)), Image.LANCZOS)
+        out = to_png(im)
+        if len(out) <= max_bytes or im.size[0] <= 32:
+            return out

@@ -1,0 +1,1 @@
+"""MCP tools, one module per concern; every module's @tool functions are discovered."""

@@ -1,0 +1,195 @@
+"""How a tool is declared: a pydantic argument model, a result model, and a handler.
+
+MCP tools take flat, named arguments, so each tool's registered function gets a signature
+generated from its argument model's fields (types, limits, descriptions, defaults); the model
+itself then validates the whole call (cross-field rules included) before the handler runs.
+Results are structured content (the result model) plus a short text summary, and images
+where a tool makes them. Errors come back as is_error results carrying {type, message, field}.
+"""
+
+from __future__ import annotations
+
+import inspect
+import json
+import logging
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Annotated, Any
+
+import anyio
+from mcp.server.mcpserver import Context
+from mcp.types import CallToolResult, ImageContent, TextContent, ToolAnnotations
+from pydantic import BaseModel, Field, ValidationError
+
+from ..bridge import Bridge
+from ..bridge_client import BridgeError
+from ..config import Settings
+
+log = logging.getLogger(__name__)
+
+
+@dataclass
+class Output:
+    """What a handler returns: the structured result, a summary line, optional PNG images."""
+
+    result: BaseModel
+    summary: str
+    images: list[bytes] = field(default_factory=list)
+
+
+@dataclass
+class ToolEnv:
+    """What handlers may use: the bridge, the settings and (for progress) the MCP context."""
+
+    bridge: Bridge
+    settings: Settings
+    ctx: Context | None = None
+
+
+@dataclass
+class ToolSpec:
+    name: str
+    args: type[BaseModel]
+    result: type[BaseModel]
+    handler: Callable[[ToolEnv, Any], Output]
+    description: str
+    annotations: ToolAnnotations
+
+
+TOOLS: dict[str, ToolSpec] = {}
+
+
+def tool(
+    name: str,
+    args: type[BaseModel],
+    result: type[BaseModel],
+    *,
+    read_only: bool = False,
+    destructive: bool = False,
+    idempotent: bool = False,
+    title: str | None = None,
+) -> Callable[[Callable[[ToolEnv, Any], Output]], Callable[[ToolEnv, Any], Output]]:
+    """Declare a tool: its argument model, result model and MCP annotations."""
+
+    def deco(fn: Callable[[ToolEnv, Any], Output]) -> Callable[[ToolEnv, Any], Output]:
+        if name in TOOLS:
+            raise RuntimeError(f"tool {name!r} declared twice")
+        TOOLS[name] = ToolSpec(
+            name=name,
+            args=args,
+            result=result,
+            handler=fn,
+            description=inspect.cleandoc(fn.__doc__ or ""),
+            annotations=ToolAnnotations(
+                title=title or name.replace("_", " "),
+                read_only_hint=read_only,
+                destructive_hint=destructive,
+                idempotent_hint=idempotent,
+                open_world_hint=False,
+            ),
+        )
+        return fn
+
+    return deco
+
+
+def error_result(etype: str, message: str, field_name: str | None = None) -> CallToolResult:
+    info = {"type": etype, "message": message, "field": field_name}
+    text = f"{etype}: {message}" + (f" (field: {field_name})" if field_name else "")
+    return CallToolResult(
+        content=[TextContent(type="text", text=text + "\n" + json.dumps({"error": info}))],
+        structured_content={"error": info},
+        is_error=True,
+    )
+
+
+class FieldError(ValueError):
+    """Raised by a model validator for a rule that spans fields: names the field to fix."""
+
+    def __init__(self, field_name: str, message: str) -> None:
+        super().__init__(f"{field_name}: {message}")
+        self.field = field_name
+        self.message = message
+
+
+def validation_error_result(exc: ValidationError) -> CallToolResult:
+    parts = []
+    fields = []
+    for e in exc.errors():
+        cause = (e.get("ctx") or {}).get("error")
+        if isinstance(cause, FieldError):
+            fields.append(cause.field)
+            parts.append(f"{cause.field}: {cause.message}")
+        else:
+            loc = ".".join(str(p) for p in e.get("loc", ())) or "arguments"
+            fields.append(loc)
+            parts.append(f"{loc}: {e.get('msg')}")
+    return error_result("invalid_input", "; ".join(parts), fields[0] if fields else None)
+
+
+def _signature(model: type[BaseModel]) -> inspect.Signature:
+    """Keyword parameters mirroring the model's fields, for MCP's schema generation."""
+    params = []
+    for fname, finfo in model.model_fields.items():
+        meta = [*finfo.metadata]
+        extra: dict[str, Any] = {}
+        if finfo.description:
+            extra["description"] = finfo.description
+        if finfo.examples:
+            extra["examples"] = finfo.examples
+        annotation = Annotated[(finfo.annotation, *meta, Field(**extra))]
+        default = (
+            inspect.Parameter.empty
+            if finfo.is_required()
+            else finfo.get_default(call_default_factory=True)
+        )
+        params.append(
+            inspect.Parameter(
+                fname, inspect.Parameter.KEYWORD_ONLY, default=default, annotation=annotation
+            )
+        )
+    params.append(
+        inspect.Parameter("ctx", inspect.Parameter.KEYWORD_ONLY, annotation=Context, default=None)
+    )
+    return inspect.Signature(params, return_annotation=Annotated[CallToolResult, None])
+
+
+def make_function(spec: ToolSpec, bridge: Bridge, settings: Settings) -> Callable[..., Any]:
+    """The async function MCP registers for a spec: validate, run in a thread, shape output."""
+
+    async def fn(**kwargs: Any) -> CallToolResult:
+        ctx = kwargs.pop("ctx", None)
+        try:
+            args = spec.args(**kwargs)
+        except ValidationError as exc:
+            return validation_error_result(exc)
+        env = ToolEnv(bridge=bridge, settings=settings, ctx=ctx)
+        try:
+            out = await anyio.to_thread.run_sync(spec.handler, env, args)
+        except BridgeError as exc:
+            return error_result(exc.etype, exc.message, exc.field)
+        except ValidationError as exc:  # a result the bridge gave that breaks our model
+            log.exception("tool %s: bad result", spec.name)
+            return error_result(
+                "internal_error", f"the bridge returned an unexpected result: {exc}"
+            )
+        content: list[Any] = [TextContent(type="text", text=out.summary)]
+        for png in out.images:
+            import base64
+
+            content.append(
+                ImageContent(
+                    type="image", data=base64.b64encode(png).decode("ascii"), mime_type="image/png"
+                )
+            )
+        return CallToolResult(
+            content=content, structured_content=out.result.model_dump(mode="json")
+        )
+
+    fn.__name__ = spec.name
+    fn.__doc__ = spec.description
+    sig = _signature(spec.args)
+    fn.__signature__ = sig.replace(return_annotation=Annotated[CallToolResult, spec.result])  # type: ignore[attr-defined]
+    # The SDK finds the Context parameter through the annotations, not the signature.
+    fn.__annotations__ = {"ctx": Context | None, "return": CallToolResult}
+    return fn

@@ -1,0 +1,117 @@
+"""render_preview: a picture of the scene for the agent's render-inspect-fix loop."""
+
+from __future__ import annotations
+
+import io
+from pathlib import Path
+from typing import Literal
+
+from PIL import Image
+from pydantic import BaseModel, Field
+
+from blender_bridge import protocol
+
+from ..bridge_client import BridgeError
+from ..images import compose_sheet, fit
+from ..models import ObjectName
+from .base import Output, ToolEnv, tool
+
+SHEET = ["front", "side", "top", "three_quarter"]
+
+
+class RenderPreviewArgs(BaseModel):
+    objects: list[ObjectName] | None = Field(
+        None, description="Objects to show (default: all geometry)."
+    )
+    view: Literal["three_quarter", "front", "side", "top", "sheet"] = Field(
+        "three_quarter",
+        description="One view, or 'sheet' for a 2x2 of front, side, top, three-quarter.",
+    )
+    size: int = Field(512, ge=64, le=1024, description="Output image width and height (px).")
+    engine: Literal["workbench", "cycles"] = Field(
+        "workbench", description="Workbench (fast, ~0.2 s) or Cycles CPU (realistic, slower)."
+    )
+    samples: int = Field(16, ge=1, le=256, description="Cycles samples per pixel.")
+    save_path: str | None = Field(
+        None, description="Also write the PNG here, relative to the output directory."
+    )
+
+
+class Camera(BaseModel):
+    view: str
+    location: list[float]
+    target: list[float]
+    up: list[float]
+    type: str
+    ortho_scale: float | None = None
+    fov_deg: float | None = None
+
+
+class RenderResult(BaseModel):
+    views: list[str]
+    cameras: list[Camera]
+    width: int
+    height: int
+    engine: str
+    objects: list[str]
+    image_bytes: int
+    saved_path: str | None = None
+
+
+@tool("render_preview", RenderPreviewArgs, RenderResult, read_only=True, idempotent=True)
+def render_preview(env: ToolEnv, args: RenderPreviewArgs) -> Output:
+    """Render the scene (or some objects) with an automatically framed camera and neutral light.
+
+    Returns the PNG as image content (kept well under MCP's 1 MB message limit) plus the
+    cameras used. Workbench by default; Cycles on request. The scene is not modified.
+    """
+    views = SHEET if args.view == "sheet" else [args.view]
+    per_view = args.size // 2 if args.view == "sheet" else args.size
+    save = None
+    if args.save_path is not None:
+        save = _confined(env.settings.out_dir, args.save_path)
+    res, att = env.bridge.call(
+        "render_views",
+        {
+            "objects": args.objects,
+            "views": views,
+            "size": max(per_view, 64),
+            "engine": args.engine,
+            "samples": args.samples,
+        },
+    )
+    pngs = [att[f"view_{v}"] for v in views]
+    png = compose_sheet(pngs, views, per_view) if len(views) > 1 else pngs[0]
+    png = fit(png)
+    w, h = Image.open(io.BytesIO(png)).size
+    if save is not None:
+        save.parent.mkdir(parents=True, exist_ok=True)
+        save.write_bytes(png)
+    out = RenderResult(
+        views=views,
+        cameras=res["cameras"],
+        width=w,
+        height=h,
+        engine=args.engine,
+        objects=res["objects"],
+        image_bytes=len(png),
+        saved_path=str(save) if save else None,
+    )
+    return Output(
+        out,
+        f"{args.view} preview of {len(out.objects)} object(s), {w}x{h} px ({args.engine})",
+        [png],
+    )
+
+
+def _confined(out_dir: Path, rel: str) -> Path:
+    p = Path(rel)
+    if p.suffix.lower() != ".png":
+        p = p.with_suffix(".png")
+    root = out_dir.resolve()
+    target = (root / p).resolve()
+    if p.is_absolute() or (target != root and root not in target.parents):
+        raise BridgeError(
+            protocol.INVALID_INPUT, f"must stay inside the output directory {root}", "save_path"
+        )
+    return target
