@@ -157,6 +157,17 @@ class Bridge:
         attachments: dict[str, Any] | None = None,
         timeout: float | None = None,
     ) -> tuple[dict[str, Any], dict[str, Any]]:
+        if self.process is not None and self.process.starts and not self.process.alive():
+            # It died between calls (killed, out of memory): restart now, and say so, since
+            # the scene this call would work on is gone.
+            code = self.process.proc.returncode if self.process.proc else None
+            self.restarts += 1
+            self._ensure()
+            raise BridgeError(
+                protocol.BRIDGE_CRASHED,
+                f"the headless Blender had crashed (exit code {code}) since the last call; it "
+                "has been restarted with an empty scene. Rebuild what you need and retry.",
+            )
         client = self._ensure()
         try:
             return client.call(op, args, attachments, timeout)

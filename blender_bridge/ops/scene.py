@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 from typing import Any
 
 import bpy
@@ -19,6 +20,7 @@ def ping(req: Request) -> dict[str, Any]:
     """Liveness and versions."""
     return {
         "pong": True,
+        "pid": os.getpid(),
         "blender": bpy.app.version_string,
         "background": bool(bpy.app.background),
         "bridge": req.settings.version,

@@ -29,6 +29,7 @@ class SceneInfo(BaseModel):
     blender: str = Field(description="Blender version of the bridge")
     headless: bool
     bridge_restarts: int = Field(description="times the server had to restart a crashed bridge")
+    bridge_pid: int = Field(description="process id of the Blender that serves the bridge")
 
 
 @tool("scene_info", NoArgs, SceneInfo, read_only=True, idempotent=True)
@@ -43,6 +44,7 @@ def scene_info(env: ToolEnv, args: NoArgs) -> Output:
         blender=ping["blender"],
         headless=ping["background"],
         bridge_restarts=env.bridge.restarts,
+        bridge_pid=ping["pid"],
     )
     names = ", ".join(o.name for o in info.objects[:20]) + (" ..." if info.count > 20 else "")
     return Output(info, f"{info.count} object(s) in {info.scene}: {names or 'empty'}")
