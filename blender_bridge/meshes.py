@@ -24,6 +24,18 @@ def write_mesh(me: bpy.types.Mesh, mesh: MeshArrays) -> None:
     me.vertices.add(nv)
     if nv:
         me.attributes["position"].data.foreach_set("vector", mesh.vertices.ravel())
+    if mesh.face_edges is not None and mesh.corner_edges is not None and nf:
+        # A structured mesh brings its whole edge table: no derivation needed.
+        me.edges.add(len(mesh.face_edges))
+        me.attributes[".edge_verts"].data.foreach_set("value", mesh.face_edges.ravel())
+        me.loops.add(nc)
+        me.polygons.add(nf)
+        me.attributes[".corner_vert"].data.foreach_set("value", mesh.corner_verts)
+        me.attributes[".corner_edge"].data.foreach_set("value", mesh.corner_edges)
+        me.polygons.foreach_set("loop_start", mesh.face_starts)
+        _write_materials(me, mesh)
+        me.update()
+        return
     if len(mesh.edges):
         me.edges.add(len(mesh.edges))
         me.edges.foreach_set("vertices", mesh.edges.ravel())
@@ -32,13 +44,17 @@ def write_mesh(me: bpy.types.Mesh, mesh: MeshArrays) -> None:
         me.polygons.add(nf)
         me.attributes[".corner_vert"].data.foreach_set("value", mesh.corner_verts)
         me.polygons.foreach_set("loop_start", mesh.face_starts)
-        if mesh.material_indices is not None:
-            attr = me.attributes.get("material_index") or me.attributes.new(
-                "material_index", "INT", "FACE"
-            )
-            attr.data.foreach_set("value", mesh.material_indices)
+        _write_materials(me, mesh)
     # Faces' edges are derived by Blender (calc_edges keeps the loose edges written above).
     me.update(calc_edges=bool(nf))
+
+
+def _write_materials(me: bpy.types.Mesh, mesh: MeshArrays) -> None:
+    if mesh.material_indices is not None:
+        attr = me.attributes.get("material_index") or me.attributes.new(
+            "material_index", "INT", "FACE"
+        )
+        attr.data.foreach_set("value", mesh.material_indices)
 
 
 def create_object(

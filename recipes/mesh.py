@@ -24,6 +24,8 @@ class MeshArrays:
     face_sizes: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int32))
     edges: np.ndarray = field(default_factory=lambda: np.zeros((0, 2), np.int32))
     material_indices: np.ndarray | None = None
+    face_edges: np.ndarray | None = None
+    corner_edges: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         self.vertices = np.ascontiguousarray(self.vertices, dtype=np.float32).reshape(-1, 3)

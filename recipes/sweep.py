@@ -17,31 +17,55 @@ from .mesh import MeshArrays
 
 
 def tube_faces(n_rings: int, k: int, closed: bool, caps: bool) -> MeshArrays:
-    """Topology of a tube of n_rings rings of k points (vertices left empty).
+    """Topology of a tube of n_rings rings of k points (vertices left empty), all int32.
 
-    Quad (i, j): ring i corner j, ring i corner j+1, ring i+1 corner j+1, ring i+1 corner j —
-    counter-clockwise seen from outside when the section is counter-clockwise in (N, B) and
-    B = T x N. Caps: ring 0 reversed (facing -T), last ring as is (facing +T).
+    Quad q = (i, j), vertex index a = i*k + j: corners a, a1 = i*k + (j+1) % k, then the same
+    two on ring i+1 in reverse — counter-clockwise seen from outside when the section is
+    counter-clockwise in (N, B) and B = T x N. Caps: ring 0 reversed (facing -T), the last
+    ring as is (facing +T). The edge table comes by index arithmetic too: ring edge a joins
+    a-a1 and has index a; rail edge a joins a-(a + k) and has index n_rings*k + a.
     """
+    i32 = np.int32
+    nv = n_rings * k
     n_bands = n_rings if closed else n_rings - 1
-    i = np.arange(n_bands)[:, None]
-    j = np.arange(k)[None, :]
-    i1 = (i + 1) % n_rings
-    j1 = (j + 1) % k
-    quads = np.stack([i * k + j, i * k + j1, i1 * k + j1, i1 * k + j], axis=-1).reshape(-1, 4)
-    corner_verts = [quads.ravel()]
-    sizes = [np.full(len(quads), 4)]
+    a = np.arange(n_bands * k, dtype=i32)
+    j = a % k
+    a1 = a + 1
+    a1[j == k - 1] -= k
+    b = (a + k) % nv
+    b1 = (a1 + k) % nv
+    quads = np.empty((len(a), 4), i32)
+    quads[:, 0], quads[:, 1], quads[:, 2], quads[:, 3] = a, a1, b1, b
+    qedges = np.empty((len(a), 4), i32)
+    qedges[:, 0], qedges[:, 1], qedges[:, 2], qedges[:, 3] = a, nv + a1, b, nv + a
+    ring_all = np.arange(nv, dtype=i32)
+    ring_next = ring_all + 1
+    ring_next[ring_all % k == k - 1] -= k
+    edges = np.empty((nv + len(a), 2), i32)
+    edges[:nv, 0], edges[:nv, 1] = ring_all, ring_next
+    edges[nv:, 0], edges[nv:, 1] = a, b
+    n_quads = len(a)
     if caps and not closed:
         last = (n_rings - 1) * k
-        corner_verts += [np.arange(k)[::-1], last + np.arange(k)]
-        sizes += [np.array([k]), np.array([k])]
-    sizes_all = np.concatenate(sizes)
-    starts = np.concatenate([[0], np.cumsum(sizes_all)[:-1]])
+        rev = np.arange(k - 1, -1, -1, dtype=i32)
+        corner_verts = np.concatenate([quads.ravel(), rev, last + np.arange(k, dtype=i32)])
+        corner_edges = np.concatenate(
+            [qedges.ravel(), (rev - 1) % k, last + np.arange(k, dtype=i32)]
+        ).astype(i32)
+        sizes = np.concatenate([np.full(n_quads, 4, i32), np.array([k, k], i32)])
+    else:
+        corner_verts, corner_edges = quads.ravel(), qedges.ravel()
+        sizes = np.full(n_quads, 4, i32)
+    starts = np.arange(len(sizes), dtype=i32) * 4
+    if len(sizes) > n_quads:
+        starts[n_quads + 1] = 4 * n_quads + k
     return MeshArrays(
         vertices=np.zeros((0, 3), np.float32),
-        corner_verts=np.concatenate(corner_verts),
+        corner_verts=corner_verts,
         face_starts=starts,
-        face_sizes=sizes_all,
+        face_sizes=sizes,
+        face_edges=edges,
+        corner_edges=corner_edges.astype(i32, copy=False),
     )
 
 
@@ -83,14 +107,14 @@ def sweep(
             raise InvalidInput(f"scale[{int(np.argmax(bad))}]", "must be finite numbers > 0")
     if closed and caps:
         caps = False  # a loop has no ends; the caller's validation reports the combination
-    # (n, 1) factors times (1, k) section coordinates: every vertex in two broadcasts.
-    x = (r * sxy[:, 0])[:, None] * sec[None, :, 0]
-    y = (r * sxy[:, 1])[:, None] * sec[None, :, 1]
-    verts = (
-        frames.points[:, None, :]
-        + x[:, :, None] * frames.normals[:, None, :]
-        + y[:, :, None] * frames.binormals[:, None, :]
-    )
+    # (n, 1) factors times (1, k) section coordinates: every vertex in two broadcasts, in
+    # float32 (the output precision) so the large arrays are written once.
+    f32 = np.float32
+    x = ((r * sxy[:, 0])[:, None] * sec[None, :, 0]).astype(f32)
+    y = ((r * sxy[:, 1])[:, None] * sec[None, :, 1]).astype(f32)
+    verts = x[:, :, None] * frames.normals.astype(f32)[:, None, :]
+    verts += y[:, :, None] * frames.binormals.astype(f32)[:, None, :]
+    verts += frames.points.astype(f32)[:, None, :]
     topo = tube_faces(n, k, closed, caps)
-    topo.vertices = verts.reshape(-1, 3).astype(np.float32)
+    topo.vertices = verts.reshape(-1, 3)
     return topo

@@ -91,7 +91,7 @@ def test_render_returns_a_non_blank_png_of_the_requested_size(clean) -> None:
     from PIL import Image
 
     clean.call("build_vessel", {"spine": HELIX, "radius": 0.1})
-    res, att = clean.call("render_views", {"views": ["front", "top"], "size": 128})
+    _res, att = clean.call("render_views", {"views": ["front", "top"], "size": 128})
     for v in ("front", "top"):
         im = np.asarray(Image.open(io.BytesIO(att[f"view_{v}"])).convert("L"), dtype=float)
         assert im.shape == (128, 128)

@@ -46,7 +46,7 @@ async def _session_flow(out_dir: Path) -> None:
     ):
         await s.initialize()
         tools = {t.name: t for t in (await s.list_tools()).tools}
-        assert EXPECTED_TOOLS <= set(tools)
+        assert set(tools) >= EXPECTED_TOOLS
         for name in EXPECTED_TOOLS:
             assert tools[name].input_schema["type"] == "object" and tools[name].output_schema
         props = tools["build_vessel"].input_schema["properties"]
