@@ -1,3 +1,4 @@
+# ruff: noqa: I001  (bmesh must be imported after bpy)
 """Tube of N rings x 32 segments, built three ways in one headless Blender process.
 
 1. naive: the catalogue's code — per-point mathutils parallel transport (quaternion rotation
@@ -16,8 +17,8 @@ import itertools
 import math
 import time
 
-import bmesh
 import bpy
+import bmesh
 import numpy as np
 from mathutils import Quaternion, Vector
 
