@@ -22,8 +22,9 @@ import bmesh
 import numpy as np
 from mathutils import Quaternion, Vector
 
-from blender_bridge.meshes import create_object
+from blender_bridge.meshes import create_object, mesh_object, tube_mesh
 from recipes.frames import rotation_minimizing_frames
+from recipes.sections import circle
 from recipes.sweep import sweep
 
 SEGMENTS = 32
@@ -90,6 +91,16 @@ def ours(pts: np.ndarray) -> bpy.types.Object:
     return create_object("ours", mesh)
 
 
+def ours_gn(pts: np.ndarray) -> bpy.types.Object:
+    """Our frames; Blender's C++ lays out topology and vertices from them (build_vessel's default)."""
+    f = rotation_minimizing_frames(pts)
+    r = np.full(len(pts), RADIUS)
+    me = tube_mesh(
+        "ours_gn", f.points, f.normals, f.binormals, r, r, circle(SEGMENTS), False, False
+    )
+    return mesh_object("ours_gn", me)
+
+
 def _gn_tree() -> bpy.types.NodeTree:
     tree = bpy.data.node_groups.get("bench_c2m")
     if tree is not None:
@@ -153,17 +164,20 @@ def main() -> None:
     bpy.ops.wm.read_factory_settings(use_empty=True)
     print(f"Blender {bpy.app.version_string}, numpy {np.__version__}; best of {args.repeat}")
     print(
-        "| rings x 32 | vertices | naive (catalogue) | ours (numpy + buffers) | Geometry Nodes | naive / ours | ours / GN |"
+        "| rings x 32 | vertices | naive (catalogue) | ours: numpy + buffers | ours: frames + GN layout "
+        "| GN Curve to Mesh | naive / ours | ours / GN |"
     )
-    print("|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|")
     for n in args.sizes:
         pts = spine(n)
         tn, nv = best(naive, pts, args.repeat)
         to, nv2 = best(ours, pts, args.repeat)
+        tq, nv4 = best(ours_gn, pts, args.repeat)
         tg, nv3 = best(geometry_nodes, pts, args.repeat)
-        assert nv == nv2 == nv3 == n * SEGMENTS, (nv, nv2, nv3)
+        assert nv == nv2 == nv3 == nv4 == n * SEGMENTS, (nv, nv2, nv3, nv4)
         print(
-            f"| {n:,} | {nv:,} | {tn * 1e3:.1f} ms | {to * 1e3:.1f} ms | {tg * 1e3:.1f} ms | {tn / to:.1f}x | {to / tg:.2f}x |"
+            f"| {n:,} | {nv:,} | {tn * 1e3:.1f} ms | {to * 1e3:.1f} ms | {tq * 1e3:.1f} ms | "
+            f"{tg * 1e3:.1f} ms | {tn / tq:.0f}x | {tq / tg:.2f}x |"
         )
 
 

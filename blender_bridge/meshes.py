@@ -154,3 +154,181 @@ def mesh_arrays(me: bpy.types.Mesh) -> MeshArrays:
         edges=edges.reshape(-1, 2),
         material_indices=mats,
     )
+
+
+# -- Tubes through Geometry Nodes ----------------------------------------------------------
+#
+# A tube's topology and the placement of its vertices are both regular, so Blender's C++ can
+# build them: Curve to Mesh on a line (or circle, for closed spines) resampled to n points
+# with a k-point profile gives exactly the topology of recipes.sweep.tube_faces (same vertex
+# order, same corners, same caps; checked by tests), and Set Position puts vertex (i, j) at
+# P_i + x_j rx_i N_i + y_j ry_i B_i from our own rotation-minimizing frames. Python then only
+# writes O(n + k) values instead of O(n k); the core's sweep stays the reference.
+
+TUBE_TREE = "bp_tube_v1"
+
+
+def _tube_tree() -> bpy.types.NodeTree:
+    tree = bpy.data.node_groups.get(TUBE_TREE)
+    if tree is not None:
+        return tree
+    tree = bpy.data.node_groups.new(TUBE_TREE, "GeometryNodeTree")
+    tree.interface.new_socket(name="Geometry", in_out="INPUT", socket_type="NodeSocketGeometry")
+    tree.interface.new_socket(name="Geometry", in_out="OUTPUT", socket_type="NodeSocketGeometry")
+    nodes, link = tree.nodes, tree.links.new
+    g_in, g_out = nodes.new("NodeGroupInput"), nodes.new("NodeGroupOutput")
+    geo = g_in.outputs[0]
+
+    def node(kind: str, name: str | None = None, **props: Any) -> bpy.types.Node:
+        n = nodes.new(kind)
+        if name:
+            n.name = name
+        for k, v in props.items():
+            setattr(n, k, v)
+        return n
+
+    line = node("GeometryNodeCurvePrimitiveLine")
+    resample = node("GeometryNodeResampleCurve", "rings_open")
+    link(line.outputs[0], resample.inputs["Curve"])
+    loop = node("GeometryNodeCurvePrimitiveCircle", "rings_closed")
+    switch = node("GeometryNodeSwitch", "closed", input_type="GEOMETRY")
+    link(resample.outputs[0], switch.inputs["False"])
+    link(loop.outputs[0], switch.inputs["True"])
+    profile = node("GeometryNodeCurvePrimitiveCircle", "profile")
+    c2m = node("GeometryNodeCurveToMesh", "caps")
+    link(switch.outputs[0], c2m.inputs["Curve"])
+    link(profile.outputs[0], c2m.inputs["Profile Curve"])
+
+    index = node("GeometryNodeInputIndex").outputs[0]
+    ring = node("FunctionNodeIntegerMath", "ring", operation="DIVIDE_FLOOR")
+    link(index, ring.inputs[0])
+    corner = node("FunctionNodeIntegerMath", "corner", operation="MODULO")
+    link(index, corner.inputs[0])
+    section = node("FunctionNodeIntegerMath", "section", operation="ADD")
+    link(corner.outputs[0], section.inputs[0])
+
+    def sample(
+        value: bpy.types.NodeSocket, at: bpy.types.NodeSocket, dtype: str
+    ) -> bpy.types.NodeSocket:
+        s = node("GeometryNodeSampleIndex", data_type=dtype, domain="POINT")
+        link(geo, s.inputs["Geometry"])
+        link(value, s.inputs["Value"])
+        link(at, s.inputs["Index"])
+        return s.outputs[0]
+
+    def attr(name: str, dtype: str) -> bpy.types.NodeSocket:
+        a = node("GeometryNodeInputNamedAttribute", data_type=dtype)
+        a.inputs["Name"].default_value = name
+        return a.outputs["Attribute"]
+
+    position = node("GeometryNodeInputPosition").outputs[0]
+    p = sample(position, ring.outputs[0], "FLOAT_VECTOR")
+    nrm = sample(attr("bp_n", "FLOAT_VECTOR"), ring.outputs[0], "FLOAT_VECTOR")
+    bin_ = sample(attr("bp_b", "FLOAT_VECTOR"), ring.outputs[0], "FLOAT_VECTOR")
+    rx = sample(attr("bp_rx", "FLOAT"), ring.outputs[0], "FLOAT")
+    ry = sample(attr("bp_ry", "FLOAT"), ring.outputs[0], "FLOAT")
+    xy = node("ShaderNodeSeparateXYZ")
+    link(sample(position, section.outputs[0], "FLOAT_VECTOR"), xy.inputs[0])
+
+    def mul(a: bpy.types.NodeSocket, b: bpy.types.NodeSocket) -> bpy.types.NodeSocket:
+        m = node("ShaderNodeMath", operation="MULTIPLY")
+        link(a, m.inputs[0])
+        link(b, m.inputs[1])
+        return m.outputs[0]
+
+    def scale(v: bpy.types.NodeSocket, s: bpy.types.NodeSocket) -> bpy.types.NodeSocket:
+        m = node("ShaderNodeVectorMath", operation="SCALE")
+        link(v, m.inputs[0])
+        link(s, m.inputs["Scale"])
+        return m.outputs[0]
+
+    def add(a: bpy.types.NodeSocket, b: bpy.types.NodeSocket) -> bpy.types.NodeSocket:
+        m = node("ShaderNodeVectorMath", operation="ADD")
+        link(a, m.inputs[0])
+        link(b, m.inputs[1])
+        return m.outputs[0]
+
+    offset = add(scale(nrm, mul(xy.outputs["X"], rx)), scale(bin_, mul(xy.outputs["Y"], ry)))
+    set_pos = node("GeometryNodeSetPosition")
+    link(c2m.outputs[0], set_pos.inputs["Geometry"])
+    link(add(p, offset), set_pos.inputs["Position"])
+    link(set_pos.outputs[0], g_out.inputs[0])
+    return tree
+
+
+def tube_mesh(
+    name: str,
+    points: np.ndarray,
+    normals: np.ndarray,
+    binormals: np.ndarray,
+    rx: np.ndarray,
+    ry: np.ndarray,
+    section: np.ndarray,
+    closed: bool,
+    caps: bool,
+) -> bpy.types.Mesh:
+    """A standalone tube mesh built by Geometry Nodes from per-ring frames (see above).
+
+    points, normals, binormals: (n, 3); rx, ry: (n,) section scale per ring (radius times
+    per-axis scale); section: (k, 2) counter-clockwise. Identical topology to
+    recipes.sweep.tube_faces; positions equal the core's to float32 rounding.
+    """
+    n, k = len(points), len(section)
+    src = bpy.data.meshes.new("_bp_tube_src")
+    obj = None
+    try:
+        src.vertices.add(n + k)
+        pos = np.zeros((n + k, 3), np.float32)
+        pos[:n] = points
+        pos[n:, :2] = section
+        src.attributes["position"].data.foreach_set("vector", pos.ravel())
+        for key, val in (("bp_n", normals), ("bp_b", binormals)):
+            buf = np.zeros((n + k, 3), np.float32)
+            buf[:n] = val
+            src.attributes.new(key, "FLOAT_VECTOR", "POINT").data.foreach_set("vector", buf.ravel())
+        for key, val in (("bp_rx", rx), ("bp_ry", ry)):
+            buf = np.zeros(n + k, np.float32)
+            buf[:n] = val
+            src.attributes.new(key, "FLOAT", "POINT").data.foreach_set("value", buf)
+        tree = _tube_tree()
+        nodes = tree.nodes
+        nodes["rings_open"].inputs["Count"].default_value = n
+        nodes["rings_closed"].inputs["Resolution"].default_value = n
+        nodes["closed"].inputs["Switch"].default_value = closed
+        nodes["profile"].inputs["Resolution"].default_value = k
+        nodes["caps"].inputs["Fill Caps"].default_value = caps and not closed
+        nodes["ring"].inputs[1].default_value = k
+        nodes["corner"].inputs[1].default_value = k
+        nodes["section"].inputs[1].default_value = n
+        obj = bpy.data.objects.new("_bp_tube_src", src)
+        bpy.context.scene.collection.objects.link(obj)
+        obj.modifiers.new("tube", "NODES").node_group = tree
+        dg = bpy.context.evaluated_depsgraph_get()
+        me = bpy.data.meshes.new_from_object(obj.evaluated_get(dg))
+        me.name = name
+        for key in ("bp_n", "bp_b", "bp_rx", "bp_ry"):
+            a = me.attributes.get(key)
+            if a is not None:
+                me.attributes.remove(a)
+        return me
+    finally:
+        if obj is not None:
+            bpy.data.objects.remove(obj)
+        bpy.data.meshes.remove(src)
+
+
+def mesh_object(
+    name: str,
+    me: bpy.types.Mesh,
+    recipe: dict[str, Any] | None = None,
+    smooth: bool = False,
+    collection: bpy.types.Collection | None = None,
+) -> bpy.types.Object:
+    """Wrap an existing mesh datablock in a new scene object carrying its recipe."""
+    if smooth and len(me.polygons):
+        me.shade_smooth()
+    obj = bpy.data.objects.new(name, me)
+    (collection or bpy.context.scene.collection).objects.link(obj)
+    if recipe is not None:
+        set_recipe(obj, recipe)
+    return obj

@@ -69,6 +69,19 @@ def tube_faces(n_rings: int, k: int, closed: bool, caps: bool) -> MeshArrays:
     )
 
 
+def scale_pairs(scale: np.ndarray | None, n: int) -> np.ndarray:
+    """Per-point (x, y) section scale, (n, 2) float64 > 0; ones when scale is None."""
+    if scale is None:
+        return np.ones((n, 2))
+    sxy = np.asarray(scale, dtype=np.float64)
+    if sxy.shape != (n, 2):
+        raise InvalidInput("scale", f"needs {n} (x, y) pairs, got shape {sxy.shape}")
+    bad = ~(np.isfinite(sxy) & (sxy > 0)).all(axis=1)
+    if bad.any():
+        raise InvalidInput(f"scale[{int(np.argmax(bad))}]", "must be finite numbers > 0")
+    return sxy
+
+
 def sweep(
     frames: Frames,
     section: np.ndarray | None = None,
@@ -96,15 +109,7 @@ def sweep(
     k = len(sec)
     checks.vertex_cap(n * k, max_vertices)
     r = checks.positive_array(radius, "radius", n)
-    if scale is None:
-        sxy = np.ones((n, 2))
-    else:
-        sxy = np.asarray(scale, dtype=np.float64)
-        if sxy.shape != (n, 2):
-            raise InvalidInput("scale", f"needs {n} (x, y) pairs, got shape {sxy.shape}")
-        bad = ~(np.isfinite(sxy) & (sxy > 0)).all(axis=1)
-        if bad.any():
-            raise InvalidInput(f"scale[{int(np.argmax(bad))}]", "must be finite numbers > 0")
+    sxy = scale_pairs(scale, n)
     if closed and caps:
         caps = False  # a loop has no ends; the caller's validation reports the combination
     # (n, 1) factors times (1, k) section coordinates: every vertex in two broadcasts, in

@@ -6,13 +6,13 @@ from typing import Any
 
 import numpy as np
 
-from recipes import checks
+from recipes import checks, sections
 from recipes.errors import InvalidInput
 from recipes.frames import rotation_minimizing_frames
-from recipes.sweep import sweep
+from recipes.sweep import scale_pairs, sweep
 
 from ..dispatch import Request, operation
-from ..meshes import create_object
+from ..meshes import create_object, mesh_object, tube_mesh
 from ..scene import new_name, object_report
 
 
@@ -33,7 +33,11 @@ def max_vertices(req: Request) -> int:
 
 @operation("build_vessel", mutating=True)
 def build_vessel(req: Request) -> dict[str, Any]:
-    """Sweep a circle or a custom section along the spine with rotation-minimizing frames."""
+    """Sweep a circle or a custom section along the spine with rotation-minimizing frames.
+
+    builder "geometry_nodes" (default) has Blender's C++ lay out the tube from our frames;
+    "numpy" writes the core's own sweep arrays. Both give the same mesh (tests check it).
+    """
     a = req.args
     closed = bool(a.get("closed", False))
     caps = a.get("caps")
@@ -43,21 +47,44 @@ def build_vessel(req: Request) -> dict[str, Any]:
         raise InvalidInput(
             "caps", "a closed spine has no ends to cap: use caps=false with closed=true"
         )
+    builder = a.get("builder", "geometry_nodes")
+    if builder not in ("geometry_nodes", "numpy"):
+        raise InvalidInput("builder", f"must be 'geometry_nodes' or 'numpy', got {builder!r}")
     pts = spine_points(req)
+    if a.get("section") is not None:
+        section = sections.polygon(a["section"], "section")
+    else:
+        section = sections.circle(a.get("segments", 16))
+    checks.vertex_cap(len(pts) * len(section), max_vertices(req))
     frames = rotation_minimizing_frames(
         pts, closed=closed, tangent_mode=a.get("tangent_mode", "spline")
     )
     radius = a.get("radii") if a.get("radii") is not None else a.get("radius", 0.1)
-    mesh = sweep(
-        frames,
-        section=a.get("section"),
-        segments=checks.integer(a.get("segments", 16), "segments", 3, 512),
-        radius=radius,
-        scale=a.get("scale"),
-        closed=closed,
-        caps=bool(caps),
-        max_vertices=max_vertices(req),
-    )
     name = new_name(a.get("name"), "Vessel")
-    obj = create_object(name, mesh, recipe=req.recipe(), smooth=bool(a.get("smooth", True)))
+    smooth = bool(a.get("smooth", True))
+    if builder == "numpy":
+        mesh = sweep(
+            frames,
+            section=section,
+            radius=radius,
+            scale=a.get("scale"),
+            closed=closed,
+            caps=bool(caps),
+        )
+        obj = create_object(name, mesh, recipe=req.recipe(), smooth=smooth)
+    else:
+        r = checks.positive_array(radius, "radius", len(pts))
+        sxy = scale_pairs(a.get("scale"), len(pts))
+        me = tube_mesh(
+            name,
+            frames.points,
+            frames.normals,
+            frames.binormals,
+            r * sxy[:, 0],
+            r * sxy[:, 1],
+            section,
+            closed,
+            bool(caps),
+        )
+        obj = mesh_object(name, me, recipe=req.recipe(), smooth=smooth)
     return object_report(obj)

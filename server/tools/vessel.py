@@ -44,6 +44,11 @@ class BuildVesselArgs(BaseModel):
         "spline",
         description="'spline' for smooth curves; 'chord' for polylines with sharp corners.",
     )
+    builder: Literal["geometry_nodes", "numpy"] = Field(
+        "geometry_nodes",
+        description="How Blender receives the mesh: Blender's C++ lays out the tube from our frames "
+        "(fast), or the core's numpy arrays are written directly. Same mesh either way.",
+    )
     name: ObjectName = "Vessel"
 
     @model_validator(mode="after")

@@ -19,16 +19,50 @@ pytestmark = pytest.mark.blender
 HELIX = [[float(np.cos(t)), float(np.sin(t)), 0.2 * t] for t in np.linspace(0, 6, 60)]
 
 
-def test_built_mesh_matches_core_arrays_exactly(clean) -> None:
-    res, _ = clean.call(
-        "build_vessel", {"spine": HELIX, "radius": 0.1, "segments": 12, "name": "H"}
-    )
+@pytest.mark.parametrize("builder", ["numpy", "geometry_nodes"])
+@pytest.mark.parametrize(
+    "extra",
+    [
+        {},
+        {"caps": False},
+        {"radii": list(np.linspace(0.2, 0.05, 60))},
+        {"section": [[1, 0], [0, 0.5], [-1, 0], [0, -0.5]]},
+    ],
+)
+def test_built_mesh_matches_core_arrays(clean, builder, extra) -> None:
+    args = {"spine": HELIX, "radius": 0.1, "segments": 12, "name": "H", "builder": builder, **extra}
+    res, _ = clean.call("build_vessel", args)
     _, att = clean.call("mesh_arrays", {"name": res["name"]})
-    core = sweep(rotation_minimizing_frames(np.array(HELIX)), segments=12, radius=0.1)
-    assert np.array_equal(att["vertices"], core.vertices)
+    core = sweep(
+        rotation_minimizing_frames(np.array(HELIX)),
+        segments=12,
+        section=extra.get("section"),
+        radius=extra.get("radii", 0.1),
+        caps=extra.get("caps", True),
+    )
+    # The core's arrays are the reference: the numpy builder writes them as they are; Blender's
+    # C++ (Geometry Nodes) lays out the same topology and the same positions to float32 rounding.
+    if builder == "numpy":
+        assert np.array_equal(att["vertices"], core.vertices)
+    else:
+        assert np.abs(att["vertices"] - core.vertices).max() < 1e-6
     assert np.array_equal(att["corner_verts"], core.corner_verts)
     assert np.array_equal(att["face_starts"], core.face_starts)
     assert np.array_equal(att["face_sizes"], core.face_sizes)
+
+
+def test_closed_spine_builders_agree(clean) -> None:
+    u = np.linspace(0, 2 * np.pi, 40, endpoint=False)
+    ring = np.stack([np.cos(u), np.sin(u), 0.3 * np.sin(3 * u)], axis=1).tolist()
+    out = {}
+    for builder in ("numpy", "geometry_nodes"):
+        res, _ = clean.call(
+            "build_vessel", {"spine": ring, "closed": True, "builder": builder, "name": builder}
+        )
+        assert res["stats"]["watertight"]
+        out[builder] = clean.call("mesh_arrays", {"name": res["name"]})[1]
+    assert np.abs(out["numpy"]["vertices"] - out["geometry_nodes"]["vertices"]).max() < 1e-6
+    assert np.array_equal(out["numpy"]["corner_verts"], out["geometry_nodes"]["corner_verts"])
 
 
 def test_capped_cylinder_volume_and_area_match_closed_form(clean) -> None:
