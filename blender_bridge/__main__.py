@@ -23,6 +23,11 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--out-dir", default="out")
     p.add_argument("--ready-file", help="write {host, port, pid} here once listening")
     p.add_argument("--max-vertices", type=int, default=5_000_000)
+    p.add_argument(
+        "--allow-code", action="store_true", help="enable execute_code (arbitrary Python)"
+    )
+    p.add_argument("--journal", help="save the scene here after every change (.blend)")
+    p.add_argument("--restore", action="store_true", help="reopen the journal at start")
     args = p.parse_args(argv)
     logging.basicConfig(
         level=logging.INFO, stream=sys.stderr, format="%(asctime)s bridge %(levelname)s %(message)s"
@@ -30,10 +35,14 @@ def main(argv: list[str] | None = None) -> int:
 
     import bpy
 
-    from . import dispatch
+    from . import dispatch, journal
     from .headless import HeadlessHost
 
-    bpy.ops.wm.read_factory_settings(use_empty=True)
+    restored = -1
+    if args.journal and args.restore:
+        restored = journal.restore(Path(args.journal))
+    if restored < 0:
+        bpy.ops.wm.read_factory_settings(use_empty=True)
     dispatch.load_operations()
     token = os.environ.get("BP_TOKEN") or secrets.token_urlsafe(32)
     out_dir = Path(args.out_dir).resolve()
@@ -41,10 +50,14 @@ def main(argv: list[str] | None = None) -> int:
     from recipes import __version__
 
     settings = dispatch.Settings(
-        out_dir=out_dir, max_vertices=args.max_vertices, version=__version__
+        out_dir=out_dir,
+        max_vertices=args.max_vertices,
+        version=__version__,
+        allow_code=args.allow_code,
     )
     host = HeadlessHost(token, settings, args.host, args.port)
-    info = {"host": host.host, "port": host.port, "pid": os.getpid()}
+    host.journal = Path(args.journal).resolve() if args.journal else None
+    info = {"host": host.host, "port": host.port, "pid": os.getpid(), "restored": restored}
     if "BP_TOKEN" not in os.environ:
         # Nobody gave a token: keep the generated one in a file only this user can read.
         secret = out_dir / "bridge-token"

@@ -52,6 +52,7 @@ class Settings:
     out_dir: Path = field(default_factory=lambda: Path("out").resolve())
     max_vertices: int = 5_000_000
     version: str = "0.1.0"
+    allow_code: bool = False  # execute_code runs arbitrary Python: only with --allow-code
 
 
 @dataclass
@@ -149,9 +150,16 @@ class Transaction:
 
 
 def handle(
-    header: dict[str, Any], attachments: dict[str, Any], settings: Settings
+    header: dict[str, Any],
+    attachments: dict[str, Any],
+    settings: Settings,
+    after_mutation: Callable[[str], None] | None = None,
 ) -> tuple[dict[str, Any], dict[str, Any]]:
-    """Run one request; return (reply header, reply attachments). Never raises."""
+    """Run one request; return (reply header, reply attachments). Never raises.
+
+    after_mutation: a host's hook, called with the operation's name after a mutating
+    operation succeeded (the GUI host pushes one undo step per tool call with it).
+    """
     rid = header.get("id")
     name = header.get("op")
     op = REGISTRY.get(name) if isinstance(name, str) else None
@@ -176,6 +184,11 @@ def handle(
         return _error_reply(rid, name, exc), {}
     result = dict(result or {})
     result.setdefault("elapsed_ms", round((time.perf_counter() - t0) * 1e3, 3))
+    if op.mutating and after_mutation is not None:
+        try:
+            after_mutation(name)
+        except Exception:  # the change is made and stays: a failed hook must not fail the call
+            log.exception("after_mutation hook failed for %s", name)
     return {"id": rid, "ok": True, "result": result}, req.out_attachments
 
 

@@ -14,15 +14,42 @@ import queue
 import socket
 import threading
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
-from . import dispatch, protocol
+from . import dispatch, journal, protocol
 
 log = logging.getLogger(__name__)
 
 HANDSHAKE_TIMEOUT = 10.0  # seconds a new connection has to authenticate
 BODY_TIMEOUT = 30.0  # seconds a started frame has to arrive whole
 MAX_CONNECTIONS = 32
+
+
+def check_hello(header: dict[str, Any], token: bytes) -> tuple[bool, dict[str, Any]]:
+    """Whether a connection's first frame is a hello with the token, and the reply to send.
+
+    Every host (headless threads, GUI timer) authenticates through this one check: the token
+    is compared in constant time, and nothing else runs on a connection before it passes.
+    """
+    args = header.get("args")
+    given = args.get("token") if isinstance(args, dict) else None
+    ok = (
+        header.get("op") == "hello"
+        and isinstance(given, str)
+        # surrogatepass: a lone surrogate from JSON is a wrong token, not an exception.
+        and hmac.compare_digest(given.encode("utf-8", "surrogatepass"), token)
+    )
+    if not ok:
+        log.warning("refused a connection: bad or missing token")
+        return False, protocol.error_header(
+            header.get("id"), protocol.UNAUTHORIZED, "hello with a valid token first", "token"
+        )
+    return True, {
+        "id": header.get("id"),
+        "ok": True,
+        "result": {"protocol": protocol.PROTOCOL_VERSION},
+    }
 
 
 @dataclass
@@ -48,6 +75,7 @@ class HeadlessHost:
         self.jobs: queue.Queue[Job] = queue.Queue()
         self.stopping = threading.Event()
         self._conns = threading.BoundedSemaphore(MAX_CONNECTIONS)
+        self.journal: Path | None = None
 
     # -- socket side (threads) -------------------------------------------------------------
     def start(self) -> None:
@@ -100,28 +128,23 @@ class HeadlessHost:
     def _handshake(self, conn: socket.socket) -> bool:
         conn.settimeout(HANDSHAKE_TIMEOUT)
         frame = protocol.recv(conn, max_payload=0, body_timeout=HANDSHAKE_TIMEOUT)
-        h = frame.header
-        token = (h.get("args") or {}).get("token") if isinstance(h.get("args"), dict) else None
-        ok = (
-            h.get("op") == "hello"
-            and isinstance(token, str)
-            and hmac.compare_digest(token.encode("utf-8"), self._token)
-        )
-        if not ok:
-            protocol.send(
-                conn,
-                protocol.error_header(
-                    h.get("id"), protocol.UNAUTHORIZED, "hello with a valid token first", "token"
-                ),
-            )
-            log.warning("refused a connection: bad or missing token")
-            return False
-        protocol.send(
-            conn, {"id": h.get("id"), "ok": True, "result": {"protocol": protocol.PROTOCOL_VERSION}}
-        )
-        return True
+        ok, reply = check_hello(frame.header, self._token)
+        protocol.send(conn, reply)
+        return ok
 
     # -- main thread -----------------------------------------------------------------------
+    def _journal(self, job: Job) -> None:
+        """After a completed change, save the scene (nothing is lost if we crash later)."""
+        if self.journal is None or job.reply is None or not job.reply[0].get("ok"):
+            return
+        op = dispatch.REGISTRY.get(job.header.get("op"))
+        if op is None or not op.mutating:
+            return
+        try:
+            journal.save(self.journal)
+        except Exception:  # a failed save must not fail the call that already succeeded
+            log.exception("journal save failed")
+
     def run(self) -> None:
         """Drain the queue on this (the main) thread until a shutdown request arrives."""
         self.start()
@@ -132,6 +155,7 @@ class HeadlessHost:
                 except queue.Empty:
                     continue
                 job.reply = dispatch.handle(job.header, job.attachments, self.settings)
+                self._journal(job)
                 job.done.set()
         finally:
             self.listener.close()

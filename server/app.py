@@ -6,7 +6,10 @@ import importlib
 import pkgutil
 from collections.abc import AsyncIterator
 from contextlib import asynccontextmanager
+from typing import Any
 
+from mcp.server.auth.provider import OAuthAuthorizationServerProvider, TokenVerifier
+from mcp.server.auth.settings import AuthSettings
 from mcp.server.mcpserver import MCPServer
 
 from recipes import __version__
@@ -29,7 +32,15 @@ def load_tools() -> None:
         importlib.import_module(f"{tools.__name__}.{info.name}")
 
 
-def create_server(settings: Settings | None = None, bridge: Bridge | None = None) -> MCPServer:
+def create_server(
+    settings: Settings | None = None,
+    bridge: Bridge | None = None,
+    *,
+    auth: AuthSettings | None = None,
+    auth_server_provider: OAuthAuthorizationServerProvider[Any, Any, Any] | None = None,
+    token_verifier: TokenVerifier | None = None,
+) -> MCPServer:
+    """The MCP server with every tool; `auth` and one of the other two protect HTTP transports."""
     settings = settings or Settings()
     settings.out_dir.mkdir(parents=True, exist_ok=True)
     bridge = bridge or Bridge(settings)
@@ -42,7 +53,13 @@ def create_server(settings: Settings | None = None, bridge: Bridge | None = None
             bridge.stop()
 
     server = MCPServer(
-        name="blender-procedural", version=__version__, instructions=INSTRUCTIONS, lifespan=lifespan
+        name="blender-procedural",
+        version=__version__,
+        instructions=INSTRUCTIONS,
+        lifespan=lifespan,
+        auth=auth,
+        auth_server_provider=auth_server_provider,
+        token_verifier=token_verifier,
     )
     load_tools()
     for spec in TOOLS.values():

@@ -39,6 +39,11 @@ class BridgeProcess:
         self.token = ""
         self.port = 0
         self.starts = 0
+        self.restored = -1  # objects the last start reopened from the journal (-1: none)
+        # One journal per server session, so two servers sharing an output folder never mix.
+        self.journal = (
+            settings.out_dir / "journal" / f"session-{os.getpid()}-{secrets.token_hex(4)}.blend"
+        )
 
     def start(self) -> None:
         s = self.settings
@@ -64,6 +69,10 @@ class BridgeProcess:
                     str(s.out_dir),
                     "--max-vertices",
                     str(s.max_vertices),
+                    *(["--allow-code"] if s.allow_code else []),
+                    "--journal",
+                    str(self.journal),
+                    *(["--restore"] if self.starts else []),
                 ],
                 stdin=subprocess.DEVNULL,
                 stdout=logf,
@@ -82,7 +91,9 @@ class BridgeProcess:
                 )
             if ready.exists():
                 try:
-                    self.port = int(json.loads(ready.read_text())["port"])
+                    info = json.loads(ready.read_text())
+                    self.port = int(info["port"])
+                    self.restored = int(info.get("restored", -1))
                     break
                 except (ValueError, KeyError):
                     pass  # written but not yet complete
@@ -97,8 +108,17 @@ class BridgeProcess:
         ready.parent.rmdir()
         log.info("bridge started: pid %d port %d", self.proc.pid, self.port)
 
-    def alive(self) -> bool:
-        return self.proc is not None and self.proc.poll() is None
+    def alive(self, grace: float = 0.0) -> bool:
+        """Whether the child runs; with grace, wait that long for a dying one to exit (a
+        killed process closes its socket a moment before it can be reaped)."""
+        if self.proc is None:
+            return False
+        if grace:
+            try:
+                self.proc.wait(timeout=grace)
+            except subprocess.TimeoutExpired:
+                return True
+        return self.proc.poll() is None
 
     def stop(self) -> None:
         if self.proc is None:
@@ -166,7 +186,7 @@ class Bridge:
             raise BridgeError(
                 protocol.BRIDGE_CRASHED,
                 f"the headless Blender had crashed (exit code {code}) since the last call; it "
-                "has been restarted with an empty scene. Rebuild what you need and retry.",
+                f"has been restarted: {self._restored_text()} Retry the call.",
             )
         client = self._ensure()
         try:
@@ -175,7 +195,7 @@ class Bridge:
             with self._lock:
                 client.close()
                 self.client = None
-                died = self.process is not None and not self.process.alive()
+                died = self.process is not None and not self.process.alive(grace=2.0)
             if died:
                 self.restarts += 1
                 log.warning("bridge died during %s; restarting", op)
@@ -185,19 +205,33 @@ class Bridge:
                     log.error("bridge restart failed: %s", start_exc)
                 raise BridgeError(
                     protocol.BRIDGE_CRASHED,
-                    f"the headless Blender crashed during {op}; it has been restarted with an "
-                    "empty scene. Rebuild what you need and retry.",
+                    f"the headless Blender crashed during {op}; it has been restarted: "
+                    f"{self._restored_text()} {op} did not complete; retry it if needed.",
                 ) from None
             raise BridgeError(exc.etype, exc.message, exc.field) from None
         except BridgeError as exc:
             if exc.etype == protocol.TIMEOUT and self.process is not None:
-                # The child may be stuck in a long operation: replace it so the next call
-                # gets an answer.
+                # The child may be stuck in the long operation: replace it now, restoring the
+                # journal, so the next call gets an answer at once.
                 with self._lock:
                     self.process.stop()
                     self.client = None
                 self.restarts += 1
+                try:
+                    self._ensure()
+                except BridgeError as start_exc:
+                    log.error("bridge restart after timeout failed: %s", start_exc)
+                raise BridgeError(
+                    protocol.TIMEOUT,
+                    f"{exc.message}; the bridge was restarted: {self._restored_text()}",
+                ) from None
             raise
+
+    def _restored_text(self) -> str:
+        n = self.process.restored if self.process is not None else -1
+        if n < 0:
+            return "the scene is empty (nothing had been saved)."
+        return f"the scene was restored as it was after the last completed change ({n} object(s))."
 
     def stop(self) -> None:
         with self._lock:

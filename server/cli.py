@@ -26,17 +26,38 @@ def main(argv: list[str] | None = None) -> int:
     sub = p.add_subparsers(dest="command", required=True)
     serve = sub.add_parser("serve", help="run the MCP server on stdio (what MCP clients launch)")
     serve.add_argument("--out-dir", help="output directory (default $BP_OUT_DIR or ./out)")
+    serve.add_argument(
+        "--allow-code",
+        action="store_true",
+        help="enable execute_blender_code: arbitrary Python in Blender (off by default; "
+        "same as BP_ALLOW_CODE=1)",
+    )
+    serve.add_argument(
+        "--transport",
+        choices=("stdio", "http"),
+        default="stdio",
+        help="stdio (default) or streamable HTTP with bearer/OAuth auth (see docs/remote.md)",
+    )
+    from . import http
+
+    http.add_arguments(serve)
     demo = sub.add_parser("demo", help="build, measure, render and export a showcase scene")
     demo.add_argument("--out-dir", help="output directory (default ./out)")
     args = p.parse_args(argv)
+    if args.command == "serve" and args.transport == "stdio" and http.http_only_given(args):
+        serve.error(f"{', '.join(http.http_only_given(args))} need --transport http")
 
     settings = Settings()
     if args.out_dir:
         from pathlib import Path
 
         settings.out_dir = Path(args.out_dir).resolve()
+    if getattr(args, "allow_code", False):
+        settings.allow_code = True
     settings.out_dir.mkdir(parents=True, exist_ok=True)
     _log_to_file(settings)
+    if args.command == "serve" and args.transport == "http":
+        return http.main(settings, args)
     if args.command == "serve":
         from .app import create_server
 

@@ -8,6 +8,11 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 
+def env_flag(name: str) -> bool:
+    """True only for an explicit yes (1, true, yes, on): anything else, unset included, is off."""
+    return os.environ.get(name, "").strip().lower() in {"1", "true", "yes", "on"}
+
+
 @dataclass
 class Settings:
     """Where files go, which bridge to use, and the limits of a call.
@@ -17,6 +22,7 @@ class Settings:
     BP_BLENDER_PYTHON   the Python that has the bpy wheel (default: this interpreter)
     BP_MAX_VERTICES     cap on the vertices of one result (default 5,000,000)
     BP_CALL_TIMEOUT     seconds one bridge call may take (default 300)
+    BP_ALLOW_CODE       1/true enables execute_blender_code, arbitrary Python in Blender (default off)
     """
 
     out_dir: Path = field(
@@ -38,6 +44,7 @@ class Settings:
     call_timeout: float = field(
         default_factory=lambda: float(os.environ.get("BP_CALL_TIMEOUT", "300"))
     )
+    allow_code: bool = field(default_factory=lambda: env_flag("BP_ALLOW_CODE"))
 
     @property
     def attach(self) -> bool:

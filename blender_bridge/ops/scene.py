@@ -106,3 +106,27 @@ def _data_collection(data: bpy.types.ID) -> str:
         "CAMERA": "cameras",
         "LIGHT": "lights",
     }.get(data.id_type, "meshes")
+
+
+@operation("memory_stats")
+def memory_stats(req: Request) -> dict[str, Any]:
+    """Datablock counts per kind and the process's resident memory (leak checks)."""
+    kinds = (
+        "objects",
+        "meshes",
+        "materials",
+        "images",
+        "node_groups",
+        "curves",
+        "cameras",
+        "lights",
+        "worlds",
+    )
+    counts = {k: len(getattr(bpy.data, k)) for k in kinds}
+    rss = 0.0
+    try:
+        with open("/proc/self/statm") as f:
+            rss = int(f.read().split()[1]) * os.sysconf("SC_PAGE_SIZE") / 2**20
+    except OSError:
+        pass
+    return {"datablocks": counts, "rss_mb": round(rss, 1)}

@@ -44,6 +44,33 @@ class ToolEnv:
     bridge: Bridge
     settings: Settings
     ctx: Context | None = None
+    timeout: float | None = None
+
+    def call(
+        self, op: str, args: dict[str, Any] | None = None, attachments: dict[str, Any] | None = None
+    ) -> tuple[dict[str, Any], dict[str, Any]]:
+        """A bridge call under this tool's time limit (its default, capped by BP_CALL_TIMEOUT)."""
+        return self.bridge.call(op, args, attachments, timeout=self.timeout)
+
+    def progress(self, done: float, total: float | None = None, message: str | None = None) -> None:
+        """Send a progress notification (done of total steps) to the client, if it asked for
+        them. Handlers run in a worker thread: the notification goes through the event loop."""
+        if self.ctx is None:
+            return
+        try:
+            anyio.from_thread.run(self.ctx.report_progress, done, total, message)
+        except anyio.NoEventLoopError:  # called outside a tool's worker thread (a direct call)
+            pass
+
+    def check_cancelled(self) -> None:
+        """Raise the cancellation if the client cancelled this call; long handlers call it
+        between steps (a bridge call already running finishes: the bridge cannot be stopped)."""
+        if self.ctx is None:
+            return
+        try:
+            anyio.from_thread.check_cancelled()
+        except anyio.NoEventLoopError:
+            pass
 
 
 @dataclass
@@ -54,6 +81,7 @@ class ToolSpec:
     handler: Callable[[ToolEnv, Any], Output]
     description: str
     annotations: ToolAnnotations
+    timeout: float = 120.0
 
 
 TOOLS: dict[str, ToolSpec] = {}
@@ -68,8 +96,9 @@ def tool(
     destructive: bool = False,
     idempotent: bool = False,
     title: str | None = None,
+    timeout: float = 120.0,
 ) -> Callable[[Callable[[ToolEnv, Any], Output]], Callable[[ToolEnv, Any], Output]]:
-    """Declare a tool: its argument model, result model and MCP annotations."""
+    """Declare a tool: its argument model, result model, MCP annotations and time limit (s)."""
 
     def deco(fn: Callable[[ToolEnv, Any], Output]) -> Callable[[ToolEnv, Any], Output]:
         if name in TOOLS:
@@ -80,6 +109,7 @@ def tool(
             result=result,
             handler=fn,
             description=inspect.cleandoc(fn.__doc__ or ""),
+            timeout=timeout,
             annotations=ToolAnnotations(
                 title=title or name.replace("_", " "),
                 read_only_hint=read_only,
@@ -112,19 +142,24 @@ class FieldError(ValueError):
         self.message = message
 
 
-def validation_error_result(exc: ValidationError) -> CallToolResult:
+def describe_validation_error(exc: ValidationError, prefix: str = "") -> tuple[str, str | None]:
+    """(message naming every bad field, the first field), fields prefixed with prefix."""
     parts = []
     fields = []
     for e in exc.errors():
         cause = (e.get("ctx") or {}).get("error")
         if isinstance(cause, FieldError):
-            fields.append(cause.field)
-            parts.append(f"{cause.field}: {cause.message}")
+            fields.append(prefix + cause.field)
+            parts.append(f"{prefix}{cause.field}: {cause.message}")
         else:
-            loc = ".".join(str(p) for p in e.get("loc", ())) or "arguments"
+            loc = prefix + (".".join(str(p) for p in e.get("loc", ())) or "arguments")
             fields.append(loc)
             parts.append(f"{loc}: {e.get('msg')}")
-    return error_result("invalid_input", "; ".join(parts), fields[0] if fields else None)
+    return "; ".join(parts), fields[0] if fields else None
+
+
+def validation_error_result(exc: ValidationError) -> CallToolResult:
+    return error_result("invalid_input", *describe_validation_error(exc))
 
 
 def _signature(model: type[BaseModel]) -> inspect.Signature:
@@ -163,7 +198,12 @@ def make_function(spec: ToolSpec, bridge: Bridge, settings: Settings) -> Callabl
             args = spec.args(**kwargs)
         except ValidationError as exc:
             return validation_error_result(exc)
-        env = ToolEnv(bridge=bridge, settings=settings, ctx=ctx)
+        env = ToolEnv(
+            bridge=bridge,
+            settings=settings,
+            ctx=ctx,
+            timeout=min(spec.timeout, settings.call_timeout),
+        )
         try:
             out = await anyio.to_thread.run_sync(spec.handler, env, args)
         except BridgeError as exc:

@@ -34,7 +34,7 @@ class ExportResult(BaseModel):
 @tool("export_scene", ExportArgs, ExportResult, idempotent=True)
 def export_scene(env: ToolEnv, args: ExportArgs) -> Output:
     """Export the scene (or chosen objects) to a file inside the configured output directory."""
-    res, _ = env.bridge.call("export_scene", args.model_dump())
+    res, _ = env.call("export_scene", args.model_dump())
     out = ExportResult.model_validate(res)
     return Output(
         out, f"wrote {out.relative_path} ({out.bytes:,} bytes, {len(out.objects)} object(s))"

@@ -58,7 +58,14 @@ class RenderResult(BaseModel):
     saved_path: str | None = None
 
 
-@tool("render_preview", RenderPreviewArgs, RenderResult, read_only=True, idempotent=True)
+@tool(
+    "render_preview",
+    RenderPreviewArgs,
+    RenderResult,
+    read_only=True,
+    idempotent=True,
+    timeout=300.0,
+)
 def render_preview(env: ToolEnv, args: RenderPreviewArgs) -> Output:
     """Render the scene (or some objects) with an automatically framed camera and neutral light.
 
@@ -70,7 +77,7 @@ def render_preview(env: ToolEnv, args: RenderPreviewArgs) -> Output:
     save = None
     if args.save_path is not None:
         save = _confined(env.settings.out_dir, args.save_path)
-    res, att = env.bridge.call(
+    res, att = env.call(
         "render_views",
         {
             "objects": args.objects,

@@ -35,8 +35,8 @@ class SceneInfo(BaseModel):
 @tool("scene_info", NoArgs, SceneInfo, read_only=True, idempotent=True)
 def scene_info(env: ToolEnv, args: NoArgs) -> Output:
     """List every object in the scene with its type and size, plus the bridge's status."""
-    ping, _ = env.bridge.call("ping")
-    res, _ = env.bridge.call("scene_info")
+    ping, _ = env.call("ping")
+    res, _ = env.call("scene_info")
     info = SceneInfo(
         scene=res["scene"],
         count=res["count"],
@@ -64,7 +64,7 @@ class ObjectInfo(ObjectResult):
 @tool("object_info", ObjectInfoArgs, ObjectInfo, read_only=True, idempotent=True)
 def object_info(env: ToolEnv, args: ObjectInfoArgs) -> Output:
     """One object's mesh statistics, materials and the recorded recipe that generated it."""
-    res, _ = env.bridge.call("object_info", {"name": args.name})
+    res, _ = env.call("object_info", {"name": args.name})
     info = ObjectInfo.model_validate(res)
     made = f"; made by {info.recipe['tool']}" if info.recipe else ""
     return Output(info, summarize(info) + made)
@@ -83,7 +83,7 @@ class Deleted(BaseModel):
 @tool("delete_objects", DeleteArgs, Deleted, destructive=True, idempotent=False)
 def delete_objects(env: ToolEnv, args: DeleteArgs) -> Output:
     """Delete the named objects (all or nothing: an unknown name deletes none)."""
-    res, _ = env.bridge.call("delete_objects", {"names": args.names})
+    res, _ = env.call("delete_objects", {"names": args.names})
     out = Deleted(deleted=res["deleted"])
     return Output(out, f"deleted {len(out.deleted)} object(s): {', '.join(out.deleted)}")
 
@@ -95,7 +95,7 @@ class Cleared(BaseModel):
 @tool("clear_scene", NoArgs, Cleared, destructive=True, idempotent=True)
 def clear_scene(env: ToolEnv, args: NoArgs) -> Output:
     """Remove every object (and unused meshes and materials): start from an empty scene."""
-    res, _ = env.bridge.call("clear_scene")
+    res, _ = env.call("clear_scene")
     return Output(
         Cleared(deleted=res["deleted"]), f"scene cleared ({res['deleted']} object(s) removed)"
     )

@@ -75,6 +75,6 @@ def build_vessel(env: ToolEnv, args: BuildVesselArgs) -> Output:
     runs or twist on helices. Taper with `radii`; close loops with `closed`. Returns the
     object's name and its measured mesh statistics (watertight when capped or closed).
     """
-    result, _ = env.bridge.call("build_vessel", args.model_dump())
+    result, _ = env.call("build_vessel", args.model_dump())
     obj = ObjectResult.model_validate(result)
     return Output(obj, summarize(obj))

@@ -75,12 +75,17 @@ async def _session_flow(out_dir: Path) -> None:
         r = await s.call_tool("export_scene", {"format": "glb", "path": "e2e.glb"})
         assert not r.is_error and (out_dir / "e2e.glb").read_bytes()[:4] == b"glTF"
 
-        # Kill the bridge: the next call reports the crash, the one after works again.
+        # Kill the bridge: the next call reports the crash, the scene comes back from the
+        # journal, and the call after that works again.
+        before = (await s.call_tool("object_info", {"name": "V"})).structured_content["stats"]
         pid = (await s.call_tool("scene_info", {})).structured_content["bridge_pid"]
         os.kill(pid, signal.SIGKILL)
         time.sleep(0.5)
         r = await s.call_tool("build_vessel", {"spine": spine, "name": "After"})
         assert r.is_error and "bridge_crashed" in r.content[0].text
+        assert "restored" in r.content[0].text
+        after = (await s.call_tool("object_info", {"name": "V"})).structured_content["stats"]
+        assert after == before
         r = await s.call_tool("build_vessel", {"spine": spine, "name": "After"})
         assert not r.is_error, r.content
         info = (await s.call_tool("scene_info", {})).structured_content

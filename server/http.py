@@ -1,0 +1,506 @@
+"""`blender-procedural serve --transport http`: MCP over streamable HTTP, behind bearer auth.
+
+The ASGI app is the SDK's (`MCPServer.streamable_http_app`), served by uvicorn on
+127.0.0.1:8765/mcp by default. Every request to /mcp needs `Authorization: Bearer <token>`,
+where the token is either the static token (BP_HTTP_TOKEN, or generated into
+`<out>/auth/http_token`) or, with `--oauth`, one issued by the built-in authorization server
+(server/auth.py) after the owner approved the client on the consent page (server/consent.py).
+Without credentials the answer is 401 with `WWW-Authenticate: Bearer ... resource_metadata=`
+pointing at the protected resource metadata (RFC 9728) when OAuth is on.
+
+Binding to anything but loopback needs `--allow-remote`. Behind a TLS reverse proxy (what
+Claude.ai needs) keep the default bind and pass the public URLs: `--resource-url
+https://host/mcp` (and `--issuer-url https://host` when it differs from the resource's origin).
+"""
+
+from __future__ import annotations
+
+import argparse
+import ipaddress
+import logging
+import os
+import socket
+import sys
+import time
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
+from urllib.parse import urlparse
+
+from mcp.server.auth.handlers.metadata import MetadataHandler, ProtectedResourceMetadataHandler
+from mcp.server.auth.routes import (
+    build_metadata,
+    build_resource_metadata_url,
+    cors_middleware,
+    create_auth_routes,
+)
+from mcp.server.auth.settings import AuthSettings, ClientRegistrationOptions, RevocationOptions
+from mcp.server.mcpserver import MCPServer
+from mcp.server.transport_security import TransportSecuritySettings
+from mcp.shared.auth import ProtectedResourceMetadata
+from pydantic import ValidationError
+from starlette.applications import Starlette
+from starlette.routing import Route
+
+from .auth import (
+    ACCESS_TTL,
+    DEFAULT_REDIRECT_HOSTS,
+    STATE_FILE,
+    BearerTokenVerifier,
+    OwnerOAuthProvider,
+    StaticToken,
+)
+from .bridge import Bridge
+from .config import Settings
+from .consent import ConsentPage, passphrase_problem
+
+if TYPE_CHECKING:
+    import uvicorn
+
+log = logging.getLogger(__name__)
+
+DEFAULT_HOST = "127.0.0.1"
+DEFAULT_PORT = 8765
+DEFAULT_PATH = "/mcp"
+PASSPHRASE_ENV = "BP_OAUTH_PASSPHRASE"
+WILDCARD_HOSTS = frozenset({"0.0.0.0", "::", ""})
+# Origins browsers-based MCP hosts send (Claude Desktop / claude.ai send Origin: https://claude.ai).
+DEFAULT_ORIGINS = ("https://claude.ai", "https://claude.com")
+AS_METADATA_PATH = "/.well-known/oauth-authorization-server"
+PRM_ROOT_PATH = "/.well-known/oauth-protected-resource"
+
+
+@dataclass
+class HttpOptions:
+    """What `serve --transport http` was asked for (ports in 0..65535, TTL in seconds)."""
+
+    host: str = DEFAULT_HOST
+    port: int = DEFAULT_PORT
+    allow_remote: bool = False
+    issuer_url: str | None = None  # public URL of the authorization server (no path)
+    resource_url: str | None = None  # public URL of the MCP endpoint, e.g. https://host/mcp
+    oauth: bool = False
+    passphrase: str | None = field(default=None, repr=False)
+    access_ttl: int = ACCESS_TTL
+    redirect_hosts: tuple[str, ...] = DEFAULT_REDIRECT_HOSTS
+    allowed_origins: tuple[str, ...] = ()
+
+
+@dataclass(frozen=True)
+class Urls:
+    """The public URLs, canonical as the SDK renders them (compared as strings by clients)."""
+
+    issuer: str
+    resource: str
+    mcp_path: str
+    resource_metadata: str
+
+
+@dataclass
+class HttpRuntime:
+    """What `build_http_app` made: the ASGI app and the parts tests and the CLI look at."""
+
+    app: Starlette
+    server: MCPServer
+    urls: Urls
+    verifier: BearerTokenVerifier
+    provider: OwnerOAuthProvider | None
+    consent: ConsentPage | None
+
+
+def is_loopback(host: str) -> bool:
+    """Whether binding `host` keeps the server on this machine."""
+    if host.lower() == "localhost":
+        return True
+    try:
+        return ipaddress.ip_address(host.strip("[]")).is_loopback
+    except ValueError:
+        return False
+
+
+def _host_in_url(host: str) -> str:
+    return f"[{host}]" if ":" in host and not host.startswith("[") else host
+
+
+def check_options(o: HttpOptions) -> str | None:
+    """The first reason these options cannot be served, or None."""
+    if not 0 <= o.port <= 65535:
+        return f"--port must be in 0..65535, got {o.port}"
+    if not is_loopback(o.host) and not o.allow_remote:
+        return (
+            f"--host {o.host} is reachable from other machines: pass --allow-remote to mean it "
+            "(or keep 127.0.0.1 behind a TLS reverse proxy, see docs/remote.md)"
+        )
+    if o.host in WILDCARD_HOSTS and not (o.resource_url or o.issuer_url):
+        return (
+            f"--host {o.host or '(all)'} listens on every interface: pass --resource-url with the "
+            "URL clients use (e.g. https://bp.example.com/mcp)"
+        )
+    if o.oauth and (problem := passphrase_problem(o.passphrase)):
+        return (
+            f"{problem}: OAuth mode needs one (set {PASSPHRASE_ENV} or --oauth-passphrase-env NAME)"
+        )
+    if o.access_ttl < 60:
+        return f"--oauth-access-ttl must be at least 60 seconds, got {o.access_ttl}"
+    return None
+
+
+def resolve_urls(o: HttpOptions, port: int) -> tuple[Urls, AuthSettings] | str:
+    """The public URLs and the SDK's AuthSettings, from the options and the bound port."""
+    base = f"http://{_host_in_url(o.host)}:{port}"
+    resource = o.resource_url or f"{(o.issuer_url or base).rstrip('/')}{DEFAULT_PATH}"
+    r = urlparse(resource)
+    if r.scheme not in ("http", "https") or not r.hostname:
+        return f"--resource-url must be an http(s) URL, got {resource!r}"
+    if r.query or r.fragment or r.path in ("", "/"):
+        return (
+            f"--resource-url needs a path (the MCP endpoint, e.g. /mcp) and no query: {resource!r}"
+        )
+    issuer = o.issuer_url or f"{r.scheme}://{r.netloc}"
+    i = urlparse(issuer)
+    if i.scheme not in ("http", "https") or not i.hostname:
+        return f"--issuer-url must be an http(s) URL, got {issuer!r}"
+    if i.path not in ("", "/") or i.query or i.fragment:
+        # The SDK serves /authorize, /token and the metadata at the root of the app.
+        return f"--issuer-url must be an origin without a path (e.g. https://bp.example.com): {issuer!r}"
+    if o.oauth:
+        for name, u in (("--issuer-url", i), ("--resource-url", r)):
+            if u.scheme != "https" and not is_loopback(u.hostname or ""):
+                return (
+                    f"{name} must be https off this machine (OAuth 2.1 and Claude.ai require TLS): "
+                    "run behind a TLS reverse proxy, see docs/remote.md"
+                )
+    try:
+        auth = AuthSettings(
+            issuer_url=issuer.rstrip("/"),
+            resource_server_url=resource if o.oauth else None,
+            # Our tokens are all bound to `resource`: refuse any bound elsewhere.
+            validate_token_resource=True if o.oauth else None,
+            client_registration_options=ClientRegistrationOptions(enabled=True)
+            if o.oauth
+            else None,
+            revocation_options=RevocationOptions(enabled=True) if o.oauth else None,
+        )
+    except ValidationError as exc:
+        return f"invalid URL: {exc.errors()[0].get('msg')}"
+    resource_str = resource if not o.oauth else str(auth.resource_server_url)
+    urls = Urls(
+        issuer=str(auth.issuer_url),
+        resource=resource_str,
+        mcp_path=r.path.rstrip("/") or DEFAULT_PATH,
+        resource_metadata=str(build_resource_metadata_url(auth.resource_server_url))
+        if auth.resource_server_url
+        else "",
+    )
+    return urls, auth
+
+
+def transport_security(o: HttpOptions, urls: Urls) -> TransportSecuritySettings:
+    """Host/Origin checks on /mcp (DNS rebinding): loopback, the public URLs, Claude's origins."""
+    hosts = ["127.0.0.1:*", "localhost:*", "[::1]:*"]
+    origins = ["http://127.0.0.1:*", "http://localhost:*", "http://[::1]:*"]
+    for url in (urls.issuer, urls.resource):
+        p = urlparse(url)
+        hosts += [p.netloc, f"{_host_in_url(p.hostname or '')}:*"]
+        origins.append(f"{p.scheme}://{p.netloc}")
+    if not is_loopback(o.host) and o.host not in WILDCARD_HOSTS:
+        hosts += [_host_in_url(o.host), f"{_host_in_url(o.host)}:*"]
+    origins += [*DEFAULT_ORIGINS, *o.allowed_origins]
+    return TransportSecuritySettings(
+        enable_dns_rebinding_protection=True,
+        allowed_hosts=list(dict.fromkeys(hosts)),
+        allowed_origins=list(dict.fromkeys(origins)),
+    )
+
+
+def _oauth_routes(provider: OwnerOAuthProvider, auth: AuthSettings, urls: Urls) -> list[Route]:
+    """The SDK's authorization-server routes, with the metadata stating what we also do.
+
+    We add to the SDK's RFC 8414 document: public clients ("none" at the token endpoint, which
+    the SDK's registration and client authentication accept) and the RFC 9207 `iss` parameter
+    that our redirects carry.
+    """
+    routes = create_auth_routes(
+        provider=provider,
+        issuer_url=auth.issuer_url,
+        client_registration_options=auth.client_registration_options,
+        revocation_options=auth.revocation_options,
+    )
+    metadata = build_metadata(
+        auth.issuer_url,
+        None,
+        auth.client_registration_options or ClientRegistrationOptions(),
+        auth.revocation_options or RevocationOptions(),
+    )
+    metadata.token_endpoint_auth_methods_supported = [
+        *(metadata.token_endpoint_auth_methods_supported or []),
+        "none",
+    ]
+    metadata.authorization_response_iss_parameter_supported = True
+    routes = [r for r in routes if r.path != AS_METADATA_PATH]
+    routes.append(
+        Route(
+            AS_METADATA_PATH,
+            endpoint=cors_middleware(MetadataHandler(metadata).handle, ["GET", "OPTIONS"]),
+            methods=["GET", "OPTIONS"],
+        )
+    )
+    # RFC 9728 puts the document at the path-inserted URL (the SDK serves that one); some
+    # clients (Claude.ai among them) also try the root, so serve the same document there.
+    prm = ProtectedResourceMetadata(
+        resource=auth.resource_server_url,  # type: ignore[arg-type]
+        authorization_servers=[auth.issuer_url],
+    )
+    if urlparse(urls.resource_metadata).path != PRM_ROOT_PATH:
+        routes.append(
+            Route(
+                PRM_ROOT_PATH,
+                endpoint=cors_middleware(
+                    ProtectedResourceMetadataHandler(prm).handle, ["GET", "OPTIONS"]
+                ),
+                methods=["GET", "OPTIONS"],
+            )
+        )
+    return routes
+
+
+def build_http_app(
+    settings: Settings,
+    options: HttpOptions,
+    static: StaticToken,
+    *,
+    port: int,
+    bridge: Bridge | None = None,
+    clock: Callable[[], float] = time.time,
+) -> HttpRuntime | str:
+    """The ASGI app for `options` on the bound `port`, or why it cannot be built.
+
+    `clock` (epoch seconds) drives token expiry, injectable for tests.
+    """
+    from .app import create_server
+
+    if problem := check_options(options):
+        return problem
+    resolved = resolve_urls(options, port)
+    if isinstance(resolved, str):
+        return resolved
+    urls, auth = resolved
+    provider: OwnerOAuthProvider | None = None
+    consent: ConsentPage | None = None
+    if options.oauth:
+        provider = OwnerOAuthProvider(
+            issuer_url=urls.issuer,
+            resource_url=urls.resource,
+            state_path=settings.out_dir / "auth" / STATE_FILE,
+            redirect_hosts=frozenset(options.redirect_hosts),
+            access_ttl=options.access_ttl,
+            clock=clock,
+        )
+        consent = ConsentPage(provider, options.passphrase or "")
+    verifier = BearerTokenVerifier(static, urls.resource, provider)
+    server = create_server(settings, bridge, auth=auth, token_verifier=verifier)
+    app = server.streamable_http_app(
+        streamable_http_path=urls.mcp_path,
+        transport_security=transport_security(options, urls),
+        host=options.host,
+    )
+    if provider is not None and consent is not None:
+        app.router.routes.extend([*_oauth_routes(provider, auth, urls), *consent.routes()])
+    return HttpRuntime(app, server, urls, verifier, provider, consent)
+
+
+def bind(host: str, port: int) -> socket.socket | str:
+    """A listening TCP socket on host:port (port 0: any free one), or why not."""
+    try:
+        infos = socket.getaddrinfo(
+            host or None, port, type=socket.SOCK_STREAM, flags=socket.AI_PASSIVE
+        )
+        family, _, _, _, addr = infos[0]
+        sock = socket.socket(family, socket.SOCK_STREAM)
+        sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+        sock.bind(addr)
+        sock.listen(128)
+    except OSError as exc:
+        return f"cannot listen on {host}:{port}: {exc.strerror or exc}"
+    sock.set_inheritable(True)
+    return sock
+
+
+class _StderrFilter(logging.Filter):
+    def filter(self, record: logging.LogRecord) -> bool:
+        return record.levelno >= logging.WARNING or record.name == __name__
+
+
+def log_to_stderr() -> None:
+    """In HTTP mode, show this module's notices and every warning on stderr too."""
+    handler = logging.StreamHandler(sys.stderr)
+    handler.setLevel(logging.INFO)
+    handler.addFilter(_StderrFilter())
+    handler.setFormatter(logging.Formatter("blender-procedural: %(message)s"))
+    logging.getLogger().addHandler(handler)
+
+
+def uvicorn_server(app: Starlette) -> uvicorn.Server:
+    """The uvicorn server for `app` (run it with `.run(sockets=[...])` on a bound socket)."""
+    import uvicorn  # only HTTP mode needs it
+
+    config = uvicorn.Config(
+        app,
+        log_config=None,  # uvicorn's records go to our handlers (server.log, stderr warnings)
+        access_log=True,
+        lifespan="on",
+        proxy_headers=True,
+        forwarded_allow_ips="127.0.0.1",  # trust X-Forwarded-* only from a local proxy
+        timeout_graceful_shutdown=5,
+    )
+    return uvicorn.Server(config)
+
+
+def serve(settings: Settings, options: HttpOptions, static: StaticToken) -> int:
+    """Serve until interrupted; the exit status (2 when the options cannot be served)."""
+    if problem := check_options(options):
+        log.error("%s", problem)
+        return 2
+    sock = bind(options.host, options.port)
+    if isinstance(sock, str):
+        log.error("%s", sock)
+        return 2
+    port = sock.getsockname()[1]
+    rt = build_http_app(settings, options, static, port=port)
+    if isinstance(rt, str):
+        sock.close()
+        log.error("%s", rt)
+        return 2
+    if not is_loopback(options.host):
+        log.warning(
+            "listening on %s:%d, reachable from other machines (--allow-remote)", options.host, port
+        )
+        if urlparse(rt.urls.resource).scheme != "https":
+            log.warning("plain HTTP off this machine: bearer tokens travel unencrypted")
+    log.info("MCP endpoint %s (listening on %s:%d)", rt.urls.resource, options.host, port)
+    if static.file is not None:
+        log.info(
+            "static bearer token written to %s (new each launch; set BP_HTTP_TOKEN to fix it)",
+            static.file,
+        )
+    else:
+        log.info("static bearer token from BP_HTTP_TOKEN")
+    if rt.provider is not None:
+        log.info(
+            "OAuth on: issuer %s, resource metadata %s, consent by passphrase",
+            rt.urls.issuer,
+            rt.urls.resource_metadata,
+        )
+    uvicorn_server(rt.app).run(sockets=[sock])
+    return 0
+
+
+# --- the command line ------------------------------------------------------------------------
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    """The `serve` options that apply to --transport http."""
+    g = p.add_argument_group("HTTP transport (--transport http)")
+    g.add_argument("--host", help=f"address to listen on (default {DEFAULT_HOST})")
+    g.add_argument(
+        "--port", type=int, help=f"TCP port (default {DEFAULT_PORT}; 0 picks a free one)"
+    )
+    g.add_argument(
+        "--allow-remote",
+        action="store_true",
+        help="allow a --host other than loopback (the server becomes reachable from the network)",
+    )
+    g.add_argument(
+        "--oauth",
+        action="store_true",
+        help="also run the built-in OAuth authorization server (for Claude.ai connectors)",
+    )
+    g.add_argument(
+        "--oauth-passphrase-env",
+        metavar="NAME",
+        help=f"environment variable holding the consent passphrase (default {PASSPHRASE_ENV}); implies --oauth",
+    )
+    g.add_argument(
+        "--issuer-url", help="public URL of the authorization server, e.g. https://bp.example.com"
+    )
+    g.add_argument(
+        "--resource-url", help="public URL of the MCP endpoint, e.g. https://bp.example.com/mcp"
+    )
+    g.add_argument(
+        "--oauth-redirect-host",
+        action="append",
+        metavar="HOST",
+        help="also accept https redirect URIs on HOST at client registration (repeatable; "
+        f"default {', '.join(DEFAULT_REDIRECT_HOSTS)} and loopback)",
+    )
+    g.add_argument(
+        "--allow-origin",
+        action="append",
+        metavar="ORIGIN",
+        help="also accept this browser Origin on /mcp (repeatable)",
+    )
+    g.add_argument(
+        "--oauth-access-ttl",
+        type=int,
+        metavar="SECONDS",
+        help=f"lifetime of OAuth access tokens (default {ACCESS_TTL})",
+    )
+
+
+HTTP_ONLY = (
+    "host",
+    "port",
+    "allow_remote",
+    "oauth",
+    "oauth_passphrase_env",
+    "issuer_url",
+    "resource_url",
+    "oauth_redirect_host",
+    "allow_origin",
+    "oauth_access_ttl",
+)
+
+
+def options_from_args(
+    args: argparse.Namespace, environ: Mapping[str, str] | None = None
+) -> HttpOptions:
+    """HttpOptions from parsed `serve` arguments; the passphrase comes from the environment."""
+    env = os.environ if environ is None else environ
+    oauth = bool(args.oauth or args.oauth_passphrase_env)
+    return HttpOptions(
+        host=args.host if args.host is not None else DEFAULT_HOST,
+        port=args.port if args.port is not None else DEFAULT_PORT,
+        allow_remote=args.allow_remote,
+        issuer_url=args.issuer_url,
+        resource_url=args.resource_url,
+        oauth=oauth,
+        passphrase=env.get(args.oauth_passphrase_env or PASSPHRASE_ENV) if oauth else None,
+        access_ttl=args.oauth_access_ttl or ACCESS_TTL,
+        redirect_hosts=(*DEFAULT_REDIRECT_HOSTS, *(args.oauth_redirect_host or [])),
+        allowed_origins=tuple(args.allow_origin or ()),
+    )
+
+
+def main(settings: Settings, args: argparse.Namespace) -> int:
+    """`serve --transport http`: check, make the static token, serve."""
+    from .auth import load_static_token
+
+    log_to_stderr()
+    options = options_from_args(args)
+    if problem := check_options(options):
+        log.error("%s", problem)
+        return 2
+    static = load_static_token(settings.out_dir)
+    if isinstance(static, str):
+        log.error("%s", static)
+        return 2
+    return serve(settings, options, static)
+
+
+def http_only_given(args: argparse.Namespace) -> list[str]:
+    """The HTTP-only options set on the command line (an error with --transport stdio)."""
+    return [
+        "--" + name.replace("_", "-")
+        for name in HTTP_ONLY
+        if getattr(args, name, None) not in (None, False)
+    ]
