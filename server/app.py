@@ -43,6 +43,7 @@ def create_server(
     """The MCP server with every tool; `auth` and one of the other two protect HTTP transports."""
     settings = settings or Settings()
     settings.out_dir.mkdir(parents=True, exist_ok=True)
+    owns_bridge = bridge is None
     bridge = bridge or Bridge(settings)
 
     @asynccontextmanager
@@ -50,7 +51,8 @@ def create_server(
         try:
             yield None
         finally:
-            bridge.stop()
+            if owns_bridge:  # a bridge handed in (tests, embedding) belongs to the caller
+                bridge.stop()
 
     server = MCPServer(
         name="blender-procedural",

@@ -1,0 +1,173 @@
+"""Closed, manifold, outward-oriented ellipsoid meshes (boolean cutters, chamber models).
+
+An icosahedron is subdivided by edge midpoints (each triangle -> 4), projected on the unit
+sphere, then scaled by the semi-axes, rotated and moved to the centre. Subdivision is
+vectorized: the three edges of every triangle get a 1-D integer key (min * n + max), np.unique
+gives one new vertex per undirected edge, so there is no per-face Python loop.
+
+Counts at subdivision s: vertices 10 * 4**s + 2, triangles 20 * 4**s (s = 3: 642 / 1280).
+Blender's ``primitive_ico_sphere_add(subdivisions=k)`` counts the bare icosahedron as k = 1, so
+our s equals Blender's k - 1 (the catalogue's cutter, k = 3, is our s = 2: 162 vertices).
+
+Every vertex lies on the ellipsoid, so the mesh is an inscribed polyhedron whose volume is
+smaller than the analytic 4/3 pi a b c (by 3.4 % at s = 2, 0.86 % at s = 3, 0.22 % at s = 4): a boolean
+carves the tessellation's volume, :func:`ellipsoid_volumes` reports both.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from . import checks
+from .errors import InvalidInput
+from .mesh import MeshArrays
+from .meshops import signed_volume
+
+MAX_SUBDIVISIONS = 6
+
+_PHI = (1.0 + math.sqrt(5.0)) / 2.0
+_ICO_V = np.array(
+    [
+        [-1, _PHI, 0], [1, _PHI, 0], [-1, -_PHI, 0], [1, -_PHI, 0],
+        [0, -1, _PHI], [0, 1, _PHI], [0, -1, -_PHI], [0, 1, -_PHI],
+        [_PHI, 0, -1], [_PHI, 0, 1], [-_PHI, 0, -1], [-_PHI, 0, 1],
+    ],
+    dtype=np.float64,
+)  # fmt: skip
+_ICO_F = np.array(
+    [
+        [0, 11, 5], [0, 5, 1], [0, 1, 7], [0, 7, 10], [0, 10, 11],
+        [1, 5, 9], [5, 11, 4], [11, 10, 2], [10, 7, 6], [7, 1, 8],
+        [3, 9, 4], [3, 4, 2], [3, 2, 6], [3, 6, 8], [3, 8, 9],
+        [4, 9, 5], [2, 4, 11], [6, 2, 10], [8, 6, 7], [9, 8, 1],
+    ],
+    dtype=np.int64,
+)  # fmt: skip
+
+
+def icosphere(subdivisions: int = 3) -> tuple[np.ndarray, np.ndarray]:
+    """Unit sphere from a subdivided icosahedron.
+
+    subdivisions: 0..6. Returns (vertices (10*4**s + 2, 3) float64 on the unit sphere,
+    triangles (20*4**s, 3) int64, counter-clockwise seen from outside).
+    """
+    s = checks.integer(subdivisions, "subdivisions", 0, MAX_SUBDIVISIONS)
+    V = _ICO_V / np.linalg.norm(_ICO_V, axis=1, keepdims=True)
+    F = _ICO_F.copy()
+    for _ in range(s):
+        n = len(V)
+        a, b, c = F[:, 0], F[:, 1], F[:, 2]
+        ends = np.stack([np.stack([a, b], 1), np.stack([b, c], 1), np.stack([c, a], 1)], 1)
+        lo, hi = ends.min(axis=2), ends.max(axis=2)  # (f, 3)
+        keys, inv = np.unique((lo * n + hi).ravel(), return_inverse=True)
+        mid_v = V[keys // n] + V[keys % n]
+        V = np.concatenate([V, mid_v / np.linalg.norm(mid_v, axis=1, keepdims=True)])
+        m = n + inv.reshape(-1, 3)  # midpoints of ab, bc, ca
+        mab, mbc, mca = m[:, 0], m[:, 1], m[:, 2]
+        F = np.concatenate(
+            [
+                np.stack([a, mab, mca], 1),
+                np.stack([mab, b, mbc], 1),
+                np.stack([mca, mbc, c], 1),
+                np.stack([mab, mbc, mca], 1),
+            ]
+        )
+    return V, F
+
+
+def euler_xyz_matrix(degrees: Any, field: str = "rotation") -> np.ndarray:
+    """3x3 rotation for Blender's 'XYZ' Euler order (X applied first): Rz @ Ry @ Rx.
+
+    degrees: (3,) angles in degrees about X, Y, Z.
+    """
+    ang = checks.points([degrees], field, dims=3)[0]
+    x, y, z = np.radians(ang)
+    cx, sx, cy, sy, cz, sz = np.cos(x), np.sin(x), np.cos(y), np.sin(y), np.cos(z), np.sin(z)
+    rx = np.array([[1, 0, 0], [0, cx, -sx], [0, sx, cx]])
+    ry = np.array([[cy, 0, sy], [0, 1, 0], [-sy, 0, cy]])
+    rz = np.array([[cz, -sz, 0], [sz, cz, 0], [0, 0, 1]])
+    return rz @ ry @ rx
+
+
+def rotation_matrix(rotation: Any, field: str = "rotation") -> np.ndarray:
+    """rotation as a proper 3x3 rotation matrix (float64).
+
+    Accepts None (identity), a 3x3 matrix (orthonormal to 1e-6 with determinant +1; a
+    reflection would turn the mesh inside out) or (3,) Euler XYZ angles in degrees.
+    """
+    if rotation is None:
+        return np.eye(3)
+    try:
+        arr = np.asarray(rotation, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise InvalidInput(field, "must be a 3x3 matrix or 3 Euler XYZ angles in degrees") from None
+    if arr.shape == (3,):
+        return euler_xyz_matrix(arr, field)
+    if arr.shape != (3, 3) or not np.isfinite(arr).all():
+        raise InvalidInput(field, f"must be a 3x3 matrix or 3 Euler angles, got shape {arr.shape}")
+    if not np.allclose(arr @ arr.T, np.eye(3), atol=1e-6) or np.linalg.det(arr) < 0:
+        raise InvalidInput(field, "must be a rotation: orthonormal with determinant +1")
+    return arr
+
+
+def ellipsoid_points(
+    unit_points: np.ndarray, center: Any, semi_axes: Any, rotation: Any = None
+) -> np.ndarray:
+    """Map points of the unit sphere (m, 3) onto the ellipsoid: centre + R @ (semi_axes * u)."""
+    c = checks.points([center], "center")[0]
+    s = checks.positive_array(semi_axes, "semi_axes", 3)
+    R = rotation_matrix(rotation)
+    return c + (np.asarray(unit_points, np.float64) * s) @ R.T
+
+
+def ellipsoid(
+    center: Any = (0.0, 0.0, 0.0),
+    semi_axes: Any = (1.0, 1.0, 1.0),
+    rotation: Any = None,
+    subdivisions: int = 3,
+    max_vertices: int | None = None,
+) -> MeshArrays:
+    """Closed, manifold, outward-oriented triangle mesh of an ellipsoid.
+
+    center (3,) and semi_axes (3,) > 0 in scene units (metres for the heart); rotation: None,
+    3x3 rotation matrix or (3,) Euler XYZ degrees, applied about the centre (the semi-axes are
+    along the rotated local X, Y, Z). subdivisions 0..6 (10*4**s + 2 vertices).
+    Returns MeshArrays with (20*4**s) triangles.
+    """
+    s = checks.integer(subdivisions, "subdivisions", 0, MAX_SUBDIVISIONS)
+    checks.vertex_cap(10 * 4**s + 2, max_vertices, "subdivisions")
+    U, F = icosphere(s)
+    return MeshArrays.from_faces(ellipsoid_points(U, center, semi_axes, rotation), F)
+
+
+def ellipsoid_volume(a: float, b: float, c: float) -> float:
+    """Analytic ellipsoid volume 4/3 pi a b c (cubic units of the semi-axes)."""
+    a = checks.number(a, "a", 0, lo_open=True)
+    b = checks.number(b, "b", 0, lo_open=True)
+    c = checks.number(c, "c", 0, lo_open=True)
+    return 4.0 / 3.0 * math.pi * a * b * c
+
+
+def ellipsoid_volumes(semi_axes: Any, subdivisions: int = 3) -> dict[str, float]:
+    """Volumes of an ellipsoid with semi_axes (3,): 'analytic' (4/3 pi a b c), 'tessellated'
+    (the inscribed mesh that :func:`ellipsoid` builds at this subdivision level, i.e. what a
+    boolean really removes) and 'ratio' = tessellated / analytic (< 1)."""
+    s3 = checks.positive_array(semi_axes, "semi_axes", 3)
+    U, F = icosphere(subdivisions)
+    tess = signed_volume(U * s3, F)
+    exact = ellipsoid_volume(*s3)
+    return {"analytic": exact, "tessellated": tess, "ratio": tess / exact}
+
+
+def inside_ellipsoid(points: Any, center: Any, semi_axes: Any, rotation: Any = None) -> np.ndarray:
+    """Implicit value q(p) = |R^T (p - c) / s|^2 for points (m, 3): < 1 inside, 1 on, > 1
+    outside the analytic ellipsoid. Returns (m,) float64."""
+    P = checks.points(points, "points")
+    c = checks.points([center], "center")[0]
+    s = checks.positive_array(semi_axes, "semi_axes", 3)
+    R = rotation_matrix(rotation)
+    local = (P - c) @ R / s
+    return np.einsum("ij,ij->i", local, local)

@@ -1,0 +1,211 @@
+"""Triangle-mesh measurements shared by growth, ellipsoid, heart and cavity (pure numpy/scipy).
+
+Everything works on plain arrays: vertices ``V`` (n, 3) float and triangles ``F`` (f, 3) int,
+with consistent winding (counter-clockwise seen from outside = outward normals). Polygon meshes
+(:class:`~recipes.mesh.MeshArrays`) are fan-triangulated first by :func:`triangulate`.
+
+Sources: signed volume by the divergence theorem (sum of signed tetrahedra); solid angle of a
+triangle by Van Oosterom & Strackee, "The solid angle of a plane triangle", IEEE Trans. Biomed.
+Eng. 30(2), 1983 (generalized winding number: Jacobson, Kavan & Sorkine-Hornung, "Robust
+inside-outside segmentation using generalized winding numbers", SIGGRAPH 2013); closest point on
+a triangle by Voronoi regions, Ericson, "Real-Time Collision Detection", 2005, sec. 5.1.5.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
+from scipy.spatial import cKDTree
+
+from .errors import InvalidInput
+from .mesh import MeshArrays
+
+#: Entries per temporary (points x triangles) block in the O(P*F) loops (memory bound).
+_BLOCK = 1 << 21
+
+
+def triangulate(mesh: MeshArrays) -> tuple[np.ndarray, np.ndarray]:
+    """Fan-triangulate every polygon of mesh (corner 0 to each later edge).
+
+    Returns (triangles (t, 3) int64 vertex indices keeping each face's winding,
+    face_of_triangle (t,) int64 index of the source face). Fans are exact for convex faces,
+    which is what the recipes build (quads and triangles).
+    """
+    sizes = mesh.face_sizes.astype(np.int64)
+    if sizes.size and sizes.min() < 3:
+        i = int(np.argmin(sizes))
+        raise InvalidInput(f"mesh.face_sizes[{i}]", f"faces need >= 3 corners, got {sizes[i]}")
+    counts = sizes - 2
+    face = np.repeat(np.arange(len(sizes), dtype=np.int64), counts)
+    first = np.cumsum(counts) - counts
+    local = np.arange(int(counts.sum()), dtype=np.int64) - np.repeat(first, counts) + 1
+    start = mesh.face_starts.astype(np.int64)[face]
+    cv = mesh.corner_verts.astype(np.int64)
+    tris = np.stack([cv[start], cv[start + local], cv[start + local + 1]], axis=1)
+    return tris, face
+
+
+def edge_topology(F: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Undirected edges of triangles F (f, 3) over n vertices.
+
+    Returns (edges (e, 2) int64 with edges[:, 0] < edges[:, 1], face_edges (f, 3) int64 where
+    face_edges[i, k] is the edge from F[i, k] to F[i, (k + 1) % 3], faces_per_edge (e,) int64).
+    Dedup by a 1-D integer key (min * n + max), never np.unique(axis=0).
+    """
+    a = F.reshape(-1)
+    b = F[:, [1, 2, 0]].reshape(-1)
+    lo, hi = np.minimum(a, b), np.maximum(a, b)
+    keys, inverse = np.unique(lo * np.int64(n) + hi, return_inverse=True)
+    edges = np.stack([keys // n, keys % n], axis=1)
+    return edges, inverse.reshape(-1, 3), np.bincount(inverse, minlength=len(keys))
+
+
+def check_oriented_manifold(F: np.ndarray, n: int, field: str) -> None:
+    """Raise InvalidInput unless triangles F form an oriented 2-manifold (boundary allowed):
+    every edge in at most two triangles, and two triangles sharing an edge traverse it in
+    opposite directions (consistent winding); no degenerate triangle repeats a vertex."""
+    if len(F) == 0:
+        raise InvalidInput(field, "needs at least one triangle")
+    if F.min() < 0 or F.max() >= n:
+        raise InvalidInput(field, f"vertex indices must be in 0..{n - 1}")
+    degenerate = (F[:, 0] == F[:, 1]) | (F[:, 1] == F[:, 2]) | (F[:, 2] == F[:, 0])
+    if degenerate.any():
+        raise InvalidInput(f"{field}[{int(np.argmax(degenerate))}]", "repeats a vertex")
+    _, _, count = edge_topology(F, n)
+    if count.max() > 2:
+        raise InvalidInput(field, "is not manifold: an edge is shared by more than two faces")
+    directed = F.reshape(-1) * np.int64(n) + F[:, [1, 2, 0]].reshape(-1)
+    if len(np.unique(directed)) != len(directed):
+        raise InvalidInput(
+            field, "has inconsistent winding: two faces traverse an edge in the same direction"
+        )
+
+
+def triangle_areas(V: np.ndarray, F: np.ndarray) -> np.ndarray:
+    """Area of each triangle, (f,) float64, in squared length units."""
+    V = np.asarray(V, np.float64)
+    return 0.5 * np.linalg.norm(np.cross(V[F[:, 1]] - V[F[:, 0]], V[F[:, 2]] - V[F[:, 0]]), axis=1)
+
+
+def signed_volume(V: np.ndarray, F: np.ndarray) -> float:
+    """Enclosed volume of a closed triangle mesh (cubic length units): > 0 when outward-wound.
+
+    Sum of signed tetrahedra (origin, a, b, c) / 6; translation-invariant for closed meshes
+    (computed about the vertex centroid to limit cancellation).
+    """
+    V = np.asarray(V, np.float64)
+    V = V - V.mean(axis=0)
+    a, b, c = V[F[:, 0]], V[F[:, 1]], V[F[:, 2]]
+    return float(np.einsum("ij,ij->i", a, np.cross(b, c)).sum() / 6.0)
+
+
+def shell_count(F: np.ndarray, n: int) -> int:
+    """Connected components of the faces (faces linked through shared vertices)."""
+    if len(F) == 0:
+        return 0
+    used = np.unique(F)
+    rows = np.repeat(F[:, 0], 2)
+    cols = F[:, 1:].reshape(-1)
+    graph = coo_matrix((np.ones(len(rows), np.int8), (rows, cols)), shape=(n, n))
+    _, labels = connected_components(graph, directed=False)
+    return len(np.unique(labels[used]))
+
+
+def winding_numbers(points: np.ndarray, V: np.ndarray, F: np.ndarray) -> np.ndarray:
+    """Generalized winding number of each point (p,) w.r.t. triangles F: ~1 inside a closed
+    outward mesh, ~0 outside, robust to small gaps. O(P*F), blocked to bound memory."""
+    P = np.asarray(points, np.float64).reshape(-1, 3)
+    V = np.asarray(V, np.float64)
+    A, B, C = V[F[:, 0]], V[F[:, 1]], V[F[:, 2]]
+    out = np.empty(len(P))
+    step = max(1, _BLOCK // max(1, len(F)))
+    for s in range(0, len(P), step):
+        p = P[s : s + step, None, :]
+        a, b, c = A[None] - p, B[None] - p, C[None] - p
+        la, lb, lc = (np.linalg.norm(x, axis=2) for x in (a, b, c))
+        num = np.einsum("pfi,pfi->pf", a, np.cross(b, c))
+        den = (
+            la * lb * lc
+            + np.einsum("pfi,pfi->pf", a, b) * lc
+            + np.einsum("pfi,pfi->pf", a, c) * lb
+            + np.einsum("pfi,pfi->pf", b, c) * la
+        )
+        out[s : s + step] = np.arctan2(num, den).sum(axis=1) / (2.0 * np.pi)
+    return out
+
+
+def closest_points_on_triangles(
+    p: np.ndarray, a: np.ndarray, b: np.ndarray, c: np.ndarray
+) -> np.ndarray:
+    """Exact closest point on triangle (a, b, c) to p, row by row; all inputs (m, 3) -> (m, 3).
+
+    Voronoi-region test of Ericson (2005) sec. 5.1.5, vectorized: the interior answer is
+    computed for all rows, then overwritten region by region in reverse priority order.
+    """
+    ab, ac, ap = b - a, c - a, p - a
+    bp, cp = p - b, p - c
+
+    def dot(x: np.ndarray, y: np.ndarray) -> np.ndarray:
+        return np.einsum("ij,ij->i", x, y)
+
+    d1, d2 = dot(ab, ap), dot(ac, ap)
+    d3, d4 = dot(ab, bp), dot(ac, bp)
+    d5, d6 = dot(ab, cp), dot(ac, cp)
+    va = d3 * d6 - d5 * d4
+    vb = d5 * d2 - d1 * d6
+    vc = d1 * d4 - d3 * d2
+    with np.errstate(divide="ignore", invalid="ignore"):
+        denom = va + vb + vc
+        denom = np.where(denom == 0, 1.0, denom)
+        out = a + ab * (vb / denom)[:, None] + ac * (vc / denom)[:, None]
+        # edge BC
+        m = (va <= 0) & (d4 - d3 >= 0) & (d5 - d6 >= 0)
+        t = (d4 - d3) / np.where(m, (d4 - d3) + (d5 - d6), 1.0)
+        out[m] = (b + (c - b) * t[:, None])[m]
+        # edge AC
+        m = (vb <= 0) & (d2 >= 0) & (d6 <= 0)
+        t = d2 / np.where(m, d2 - d6, 1.0)
+        out[m] = (a + ac * t[:, None])[m]
+        # vertex C
+        m = (d6 >= 0) & (d5 <= d6)
+        out[m] = c[m]
+        # edge AB
+        m = (vc <= 0) & (d1 >= 0) & (d3 <= 0)
+        t = d1 / np.where(m, d1 - d3, 1.0)
+        out[m] = (a + ab * t[:, None])[m]
+        # vertex B
+        m = (d3 >= 0) & (d4 <= d3)
+        out[m] = b[m]
+        # vertex A
+        m = (d1 <= 0) & (d2 <= 0)
+        out[m] = a[m]
+    return out
+
+
+def point_mesh_distance(points: np.ndarray, V: np.ndarray, F: np.ndarray) -> np.ndarray:
+    """Exact unsigned distance (p,) from each point to the surface of triangles F.
+
+    Pruned, not brute force: an upper bound per point comes from the nearest vertex or
+    triangle centroid (cKDTree); only triangles whose bounding sphere (centroid, farthest
+    corner) comes within that bound are tested with the exact closest-point routine.
+    """
+    P = np.asarray(points, np.float64).reshape(-1, 3)
+    V = np.asarray(V, np.float64)
+    A, B, C = V[F[:, 0]], V[F[:, 1]], V[F[:, 2]]
+    cen = (A + B + C) / 3.0
+    rad = np.sqrt(np.max(np.stack([((x - cen) ** 2).sum(1) for x in (A, B, C)], axis=1), axis=1))
+    samples = np.concatenate([V[np.unique(F)], cen])
+    upper, _ = cKDTree(samples).query(P)
+    tree = cKDTree(cen)
+    lists = tree.query_ball_point(P, upper + rad.max() + 1e-12)
+    counts = np.fromiter((len(x) for x in lists), np.int64, len(P))
+    tri = np.fromiter((t for x in lists for t in x), np.int64, int(counts.sum()))
+    pt = np.repeat(np.arange(len(P)), counts)
+    keep = np.linalg.norm(P[pt] - cen[tri], axis=1) - rad[tri] <= upper[pt] + 1e-12
+    pt, tri = pt[keep], tri[keep]
+    q = closest_points_on_triangles(P[pt], A[tri], B[tri], C[tri])
+    d = np.linalg.norm(P[pt] - q, axis=1)
+    best = np.full(len(P), np.inf)
+    np.minimum.at(best, pt, d)
+    return np.minimum(best, upper)

@@ -1,0 +1,96 @@
+"""Property-based: random valid and invalid tool arguments never crash the server or bridge.
+
+Invalid arguments get a validation error naming the field; valid ones build a mesh whose
+statistics are consistent; either way the scene holds exactly what succeeded.
+"""
+
+from __future__ import annotations
+
+import math
+
+import anyio
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+from mcp import Client
+
+from server.app import create_server
+from server.config import Settings
+
+pytestmark = pytest.mark.blender
+
+finite = st.floats(min_value=-10, max_value=10, allow_nan=False, allow_infinity=False)
+anything = st.one_of(
+    st.none(),
+    st.booleans(),
+    st.integers(-(10**6), 10**6),
+    st.floats(allow_nan=True, allow_infinity=True),
+    st.text(max_size=5),
+    st.lists(st.integers(), max_size=3),
+)
+point = st.tuples(finite, finite, finite).map(list)
+spine = st.lists(point, min_size=0, max_size=40)
+vessel_args = st.fixed_dictionaries(
+    {"spine": spine},
+    optional={
+        "radius": st.one_of(st.floats(min_value=-1, max_value=2, allow_nan=False), anything),
+        "segments": st.one_of(st.integers(-5, 600), anything),
+        "closed": st.one_of(st.booleans(), anything),
+        "caps": st.one_of(st.none(), st.booleans()),
+        "section": st.one_of(st.none(), st.lists(st.tuples(finite, finite).map(list), max_size=8)),
+        "name": st.one_of(st.text(min_size=0, max_size=70), anything),
+        "builder": st.sampled_from(["geometry_nodes", "numpy", "bogus"]),
+    },
+)
+
+
+def run(bridge, calls: list[tuple[str, dict]]) -> list:
+    async def go() -> list:
+        srv = create_server(Settings(out_dir=bridge.settings.out_dir), bridge=bridge)
+        async with Client(srv) as c:
+            return [await c.call_tool(name, args) for name, args in calls]
+
+    return anyio.run(go)
+
+
+@settings(
+    max_examples=60, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
+)
+@given(args=vessel_args)
+def test_random_build_vessel_arguments_never_crash(clean, args) -> None:
+    before = clean.call("scene_info")[0]["count"]
+    (res,) = run(clean, [("build_vessel", args)])
+    after = clean.call("scene_info")[0]["count"]
+    if res.is_error:
+        text = res.content[0].text
+        # A validation error or a typed error value naming what is wrong, never a bare crash.
+        assert "invalid_input" in text or "limit_exceeded" in text or "validation error" in text, (
+            text
+        )
+        assert "Error executing tool build_vessel" not in text or "validation error" in text
+        assert after == before  # nothing created
+    else:
+        s = res.structured_content["stats"]
+        assert after == before + 1
+        assert s["vertices"] > 0 and math.isfinite(s["area"])
+        assert s["watertight"] == (s["boundary_edges"] == 0 and s["is_manifold"])
+
+
+@settings(
+    max_examples=40, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
+)
+@given(
+    name=st.sampled_from(
+        ["object_info", "delete_objects", "render_preview", "export_scene", "scene_info"]
+    ),
+    args=st.dictionaries(
+        st.sampled_from(["name", "names", "objects", "view", "size", "format", "path", "engine"]),
+        anything,
+        max_size=4,
+    ),
+)
+def test_random_arguments_to_other_tools_never_crash(clean, name, args) -> None:
+    (res,) = run(clean, [(name, args)])
+    if res.is_error:
+        assert res.content and res.content[0].text
+    assert clean.call("ping")[0]["pong"]
