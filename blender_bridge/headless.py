@@ -133,17 +133,14 @@ class HeadlessHost:
         return ok
 
     # -- main thread -----------------------------------------------------------------------
-    def _journal(self, job: Job) -> None:
+    def _journal(self, op_name: str) -> None:
         """After a completed change, save the scene (nothing is lost if we crash later)."""
-        if self.journal is None or job.reply is None or not job.reply[0].get("ok"):
-            return
-        op = dispatch.REGISTRY.get(job.header.get("op"))
-        if op is None or not op.mutating:
+        if self.journal is None:
             return
         try:
             journal.save(self.journal)
         except Exception:  # a failed save must not fail the call that already succeeded
-            log.exception("journal save failed")
+            log.exception("journal save failed after %s", op_name)
 
     def run(self) -> None:
         """Drain the queue on this (the main) thread until a shutdown request arrives."""
@@ -154,8 +151,9 @@ class HeadlessHost:
                     job = self.jobs.get(timeout=0.05)
                 except queue.Empty:
                     continue
-                job.reply = dispatch.handle(job.header, job.attachments, self.settings)
-                self._journal(job)
+                job.reply = dispatch.handle(
+                    job.header, job.attachments, self.settings, after_mutation=self._journal
+                )
                 job.done.set()
         finally:
             self.listener.close()
