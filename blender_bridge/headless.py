@@ -24,6 +24,7 @@ log = logging.getLogger(__name__)
 HANDSHAKE_TIMEOUT = 10.0  # seconds a new connection has to authenticate
 BODY_TIMEOUT = 30.0  # seconds a started frame has to arrive whole
 MAX_CONNECTIONS = 32
+MAX_BATCH = 64  # requests run between two journal saves at most
 
 
 def check_hello(header: dict[str, Any], token: bytes) -> tuple[bool, dict[str, Any]]:
@@ -76,6 +77,7 @@ class HeadlessHost:
         self.stopping = threading.Event()
         self._conns = threading.BoundedSemaphore(MAX_CONNECTIONS)
         self.journal: Path | None = None
+        self._dirty = False
 
     # -- socket side (threads) -------------------------------------------------------------
     def start(self) -> None:
@@ -133,27 +135,45 @@ class HeadlessHost:
         return ok
 
     # -- main thread -----------------------------------------------------------------------
-    def _journal(self, op_name: str) -> None:
-        """After a completed change, save the scene (nothing is lost if we crash later)."""
+    def _mark_dirty(self, op_name: str) -> None:
+        self._dirty = True
+
+    def _save_journal(self) -> None:
+        """Save the scene after completed changes (nothing is lost if we crash later)."""
         if self.journal is None:
             return
         try:
             journal.save(self.journal)
-        except Exception:  # a failed save must not fail the call that already succeeded
-            log.exception("journal save failed after %s", op_name)
+        except Exception:  # a failed save must not fail calls that already succeeded
+            log.exception("journal save failed")
 
     def run(self) -> None:
-        """Drain the queue on this (the main) thread until a shutdown request arrives."""
+        """Drain the queue on this (the main) thread until a shutdown request arrives.
+
+        Group commit: the requests already waiting are run as one batch, the journal is saved
+        once if any of them changed the scene, and only then are their replies released, so a
+        reply always means "done and saved" while bursts from several clients cost one save.
+        """
         self.start()
         try:
             while not self.stopping.is_set():
                 try:
-                    job = self.jobs.get(timeout=0.05)
+                    batch = [self.jobs.get(timeout=0.05)]
                 except queue.Empty:
                     continue
-                job.reply = dispatch.handle(
-                    job.header, job.attachments, self.settings, after_mutation=self._journal
-                )
-                job.done.set()
+                while len(batch) < MAX_BATCH:
+                    try:
+                        batch.append(self.jobs.get_nowait())
+                    except queue.Empty:
+                        break
+                self._dirty = False
+                for job in batch:
+                    job.reply = dispatch.handle(
+                        job.header, job.attachments, self.settings, after_mutation=self._mark_dirty
+                    )
+                if self._dirty:
+                    self._save_journal()
+                for job in batch:
+                    job.done.set()
         finally:
             self.listener.close()

@@ -79,9 +79,10 @@ def test_timeout_gives_a_clear_error_and_a_working_bridge(own_bridge) -> None:
     assert names == ["Kept"]
 
 
-def test_concurrent_clients_are_serialized_and_replies_never_cross(own_bridge) -> None:
+@pytest.mark.slow
+def test_8_concurrent_clients_x_100_calls_are_serialized_and_replies_never_cross(own_bridge) -> None:
     port, token = own_bridge.process.port, own_bridge.process.token
-    n_clients, n_calls = 8, 25
+    n_clients, n_calls = 8, 100
     failures: list[str] = []
 
     def client(c: int) -> None:

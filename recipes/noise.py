@@ -1,0 +1,287 @@
+"""Seeded gradient noise evaluated on whole arrays of points (no mathutils).
+
+- `perlin3`: Ken Perlin's improved noise (Perlin, "Improving Noise", SIGGRAPH 2002): integer
+  lattice, a permutation table hashing each cell corner to one of 12 edge-midpoint gradients
+  (16 entries, 4 repeated, as in the reference code), quintic fade 6t^5 - 15t^4 + 10t^3 (C2,
+  so the field and its first two derivatives are continuous). Zero at lattice points, values
+  in about [-1, 1]. The analytic gradient comes with it (`perlin3_grad`).
+- `noise_vector`: a 3-component field. "offset" mode: three independent scalar fields (their
+  own permutations, decorrelated), as the catalogue's get_noise_vector (Sez. 10) intends with
+  its seed, seed+1, seed+2 offsets. "curl" mode: the curl of that vector potential
+  (Bridson, Hourihan & Nordenstam, "Curl-Noise for Procedural Fluid Flow", SIGGRAPH 2007),
+  divergence-free: paths following it swirl without sinks or sources.
+- `perlin1`: 1D gradient noise along a parameter (smooth per-step angle variation).
+
+Frequency: points are multiplied by `frequency` before lookup, so the lattice spacing — the
+size of one noise feature — is 1 / frequency model units (the catalogue's `scale=3.0` is
+frequency 3: features about 0.33 units apart). Every function works on (m, 3) at once: the
+only Python loop is over the 8 cell corners.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from functools import lru_cache
+
+import numpy as np
+
+from . import checks
+from .errors import InvalidInput
+
+#: Gradient of Perlin's grad(hash, x, y, z) for hash & 15 (his 2002 reference code):
+#: u = x if h < 8 else y; v = y if h < 4 else (x if h in (12, 14) else z); signs from bits 0, 1.
+_GRAD = np.array(
+    [
+        [1, 1, 0],
+        [-1, 1, 0],
+        [1, -1, 0],
+        [-1, -1, 0],
+        [1, 0, 1],
+        [-1, 0, 1],
+        [1, 0, -1],
+        [-1, 0, -1],
+        [0, 1, 1],
+        [0, -1, 1],
+        [0, 1, -1],
+        [0, -1, -1],
+        [1, 1, 0],
+        [0, -1, 1],
+        [-1, 1, 0],
+        [0, -1, -1],
+    ],
+    dtype=np.float64,
+)
+
+_GX, _GY, _GZ = (np.ascontiguousarray(_GRAD[:, i]) for i in range(3))
+
+
+@lru_cache(maxsize=64)
+def _permutation(seed: int) -> np.ndarray:
+    """Doubled permutation table (512,) int64 for a seed (Perlin's table is one fixed draw)."""
+    p = np.random.default_rng(seed).permutation(256).astype(np.intp)
+    return np.concatenate([p, p])
+
+
+def _seed(seed: object, field: str = "seed") -> int:
+    return checks.integer(seed, field, 0, 2**63 - 1)
+
+
+def _prepare(points: object, frequency: float, field: str) -> np.ndarray:
+    pts = checks.points(points, field, min_count=0)
+    f = checks.number(frequency, "frequency", 0.0, lo_open=True)
+    return pts * f
+
+
+def _perlin_core(p: np.ndarray, perm: np.ndarray, want_grad: bool):
+    """Value (m,) and optionally gradient (m, 3) of improved noise at lattice coords p (m, 3).
+
+    Corner hashes share their prefixes (perm[X], perm[perm[X] + Y]: 2 + 4 + 8 gathers, not
+    24) and gradients are gathered per component, so a point costs a few dozen array passes.
+    """
+    cell = np.floor(p)
+    f = p - cell  # position inside the cell, [0, 1)
+    c = cell.astype(np.intp) & 255
+    fx, fy, fz = f[:, 0], f[:, 1], f[:, 2]
+    ux, uy, uz = (t * t * t * (t * (t * 6.0 - 15.0) + 10.0) for t in (fx, fy, fz))
+    a = (perm[c[:, 0]], perm[c[:, 0] + 1])
+    b = [perm[a[i] + c[:, 1] + j] for i in (0, 1) for j in (0, 1)]  # index 2 i + j
+    rx = (fx, fx - 1.0)
+    ry = (fy, fy - 1.0)
+    rz = (fz, fz - 1.0)
+    dots = {}
+    grads = {}
+    for i in (0, 1):
+        for j in (0, 1):
+            for k in (0, 1):
+                h = perm[b[2 * i + j] + c[:, 2] + k] & 15
+                gx, gy, gz = _GX[h], _GY[h], _GZ[h]
+                dots[i, j, k] = gx * rx[i] + gy * ry[j] + gz * rz[k]
+                if want_grad:
+                    grads[i, j, k] = (gx, gy, gz)
+
+    def lerp(t: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+        return lo + t * (hi - lo)
+
+    # Perlin's nested interpolation: along x, then y, then z.
+    x00 = lerp(ux, dots[0, 0, 0], dots[1, 0, 0])
+    x10 = lerp(ux, dots[0, 1, 0], dots[1, 1, 0])
+    x01 = lerp(ux, dots[0, 0, 1], dots[1, 0, 1])
+    x11 = lerp(ux, dots[0, 1, 1], dots[1, 1, 1])
+    y0 = lerp(uy, x00, x10)
+    y1 = lerp(uy, x01, x11)
+    value = lerp(uz, y0, y1)
+    if not want_grad:
+        return value, None
+    # d/dx of the trilinear blend of faded weights: product rule over the weights (dfade)
+    # and the dot products (whose x-derivative is the gradient's x component).
+    dux, duy, duz = (30.0 * t * t * (t * (t - 2.0) + 1.0) for t in (fx, fy, fz))
+    wx = (1.0 - ux, ux)
+    wy = (1.0 - uy, uy)
+    wz = (1.0 - uz, uz)
+    dwx = (-dux, dux)
+    dwy = (-duy, duy)
+    dwz = (-duz, duz)
+    g = np.zeros((len(p), 3))
+    for (i, j, k), dot in dots.items():
+        gx, gy, gz = grads[i, j, k]
+        wyz = wy[j] * wz[k]
+        wxz = wx[i] * wz[k]
+        wxy = wx[i] * wy[j]
+        w = wx[i] * wyz
+        g[:, 0] += dwx[i] * wyz * dot + w * gx
+        g[:, 1] += dwy[j] * wxz * dot + w * gy
+        g[:, 2] += dwz[k] * wxy * dot + w * gz
+    return value, g
+
+
+def perlin3(points: object, frequency: float = 1.0, seed: int = 0) -> np.ndarray:
+    """Improved Perlin noise (Perlin 2002) at points (m, 3) -> (m,) float64 in about [-1, 1].
+
+    frequency: lattice cells per model unit, > 0. seed: selects the permutation table.
+    Smooth (C2), zero at lattice points (integer multiples of 1 / frequency).
+    """
+    p = _prepare(points, frequency, "points")
+    return _perlin_core(p, _permutation(_seed(seed)), False)[0]
+
+
+def perlin3_grad(
+    points: object, frequency: float = 1.0, seed: int = 0
+) -> tuple[np.ndarray, np.ndarray]:
+    """Value (m,) and analytic gradient (m, 3) of `perlin3` with respect to the points.
+
+    The gradient is in world units (d noise / d x, already multiplied by frequency).
+    """
+    f = checks.number(frequency, "frequency", 0.0, lo_open=True)
+    p = _prepare(points, f, "points")
+    v, g = _perlin_core(p, _permutation(_seed(seed)), True)
+    return v, g * f
+
+
+@lru_cache(maxsize=64)
+def _component_seeds(seed: int) -> tuple[int, int, int]:
+    """Three decorrelated seeds from one (numpy's SeedSequence spawning)."""
+    children = np.random.SeedSequence(seed).generate_state(3, dtype=np.uint32)
+    return int(children[0]), int(children[1]), int(children[2])
+
+
+def noise_vector(
+    points: object, frequency: float = 1.0, seed: int = 0, mode: str = "offset"
+) -> np.ndarray:
+    """3D noise vector field at points (m, 3) -> (m, 3) float64 (not normalized).
+
+    mode "offset": (n1, n2, n3), three independent Perlin fields; components in about
+                   [-1, 1], smooth, uncorrelated with each other.
+    mode "curl":   curl of the potential (n1, n2, n3) taken in lattice coordinates (so its
+                   size does not grow with frequency; multiply by frequency for the world
+                   derivative): divergence-free (Bridson et al. 2007), magnitudes ~0..3.
+    frequency: lattice cells per model unit, > 0 (feature size 1 / frequency).
+    """
+    if mode not in ("offset", "curl"):
+        raise InvalidInput("mode", f"must be 'offset' or 'curl', got {mode!r}")
+    p = _prepare(points, frequency, "points")
+    seeds = _component_seeds(_seed(seed))
+    if mode == "offset":
+        return np.stack([_perlin_core(p, _permutation(s), False)[0] for s in seeds], axis=1)
+    g1, g2, g3 = (_perlin_core(p, _permutation(s), True)[1] for s in seeds)
+    return np.stack([g3[:, 1] - g2[:, 2], g1[:, 2] - g3[:, 0], g2[:, 0] - g1[:, 1]], axis=1)
+
+
+def perlin1(t: object, seed: int = 0) -> np.ndarray:
+    """1D gradient noise at parameters t (m,) -> (m,) in about [-1, 1].
+
+    Lattice at the integers, one seeded random slope in [-1, 1] per lattice point, quintic
+    fade between them (Perlin 2002 in one dimension); zero at integers. Scaled by 2 so that
+    its range matches the 3D noise.
+    """
+    x = np.asarray(t, dtype=np.float64).ravel()
+    if not np.isfinite(x).all():
+        raise InvalidInput("t", "must be finite numbers")
+    perm = _permutation(_seed(seed))
+    slopes = np.random.default_rng(_seed(seed)).uniform(-1.0, 1.0, 256)
+    cell = np.floor(x)
+    f = x - cell
+    i0 = cell.astype(np.int64) & 255
+    g0 = slopes[perm[i0]]
+    g1 = slopes[perm[(i0 + 1) & 255]]
+    fade = f * f * f * (f * (f * 6.0 - 15.0) + 10.0)
+    return 2.0 * ((1.0 - fade) * g0 * f + fade * g1 * (f - 1.0))
+
+
+def point_noise_vector(
+    frequency: float = 1.0, seed: int = 0
+) -> Callable[[float, float, float], tuple[float, float, float]]:
+    """A pure-Python evaluator f(x, y, z) -> (n1, n2, n3) of noise_vector(mode="offset") at one
+    point, equal to the batched function to round-off, for loops whose next point depends
+    on this one (tropism growth).
+
+    Every gradient of the table has exactly two non-zero entries, each +-1, so a corner's
+    dot product g . (f - corner) is the sum of two of the twelve numbers
+    +-fx, +-(fx - 1), ... : per lattice cell the two indices of every corner of the three
+    components are looked up once and cached (a path crosses a cell in many steps), and a
+    call is then ~50 float operations per component with no numpy call overhead.
+    """
+    freq = checks.number(frequency, "frequency", 0.0, lo_open=True)
+    perms = [_permutation(s).tolist() for s in _component_seeds(_seed(seed))]
+    # For gradient h: the pair of indices into R (below) that sums to g . (f - corner).
+    codes = []
+    for g in _GRAD.astype(int).tolist():
+        codes.append([(axis, sign) for axis, sign in enumerate(g) if sign != 0])
+    cache: dict[tuple[int, int, int], tuple[tuple[int, ...], ...]] = {}
+    floor = math.floor
+
+    def cell(ix: int, iy: int, iz: int) -> tuple[tuple[int, ...], ...]:
+        out = []
+        X, Y, Z = ix & 255, iy & 255, iz & 255
+        for P in perms:
+            cs: list[int] = []
+            for i in (0, 1):
+                a = P[X + i]
+                for j in (0, 1):
+                    b = P[a + Y + j]
+                    for k in (0, 1):
+                        corner = (i, j, k)
+                        for axis, sign in codes[P[b + Z + k] & 15]:
+                            # R[2 axis + c] = f_axis - c; R[6 + 2 axis + c] = c - f_axis.
+                            cs.append((0 if sign > 0 else 6) + 2 * axis + corner[axis])
+            out.append(tuple(cs))
+        if len(cache) > 65536:  # bound the memory of a very long walk
+            cache.clear()
+        return tuple(out)
+
+    def evaluate(x: float, y: float, z: float) -> tuple[float, float, float]:
+        x *= freq
+        y *= freq
+        z *= freq
+        ix, iy, iz = floor(x), floor(y), floor(z)
+        fx, fy, fz = x - ix, y - iy, z - iz
+        key = (ix, iy, iz)
+        co = cache.get(key)
+        if co is None:
+            co = cache[key] = cell(ix, iy, iz)
+        u = fx * fx * fx * (fx * (fx * 6.0 - 15.0) + 10.0)
+        v = fy * fy * fy * (fy * (fy * 6.0 - 15.0) + 10.0)
+        w = fz * fz * fz * (fz * (fz * 6.0 - 15.0) + 10.0)
+        R = (fx, fx - 1.0, fy, fy - 1.0, fz, fz - 1.0, -fx, 1.0 - fx, -fy, 1.0 - fy, -fz, 1.0 - fz)
+        n = [0.0, 0.0, 0.0]
+        for m in range(3):
+            a0, b0, a1, b1, a2, b2, a3, b3, a4, b4, a5, b5, a6, b6, a7, b7 = co[m]
+            # Corners in x-major order: 000, 001, 010, 011, 100, 101, 110, 111.
+            d000 = R[a0] + R[b0]
+            d001 = R[a1] + R[b1]
+            d010 = R[a2] + R[b2]
+            d011 = R[a3] + R[b3]
+            d100 = R[a4] + R[b4]
+            d101 = R[a5] + R[b5]
+            d110 = R[a6] + R[b6]
+            d111 = R[a7] + R[b7]
+            x00 = d000 + u * (d100 - d000)
+            x10 = d010 + u * (d110 - d010)
+            x01 = d001 + u * (d101 - d001)
+            x11 = d011 + u * (d111 - d011)
+            y0 = x00 + v * (x10 - x00)
+            y1 = x01 + v * (x11 - x01)
+            n[m] = y0 + w * (y1 - y0)
+        return n[0], n[1], n[2]
+
+    return evaluate

@@ -1,0 +1,92 @@
+"""The catalogue's recurring patterns ("PATTERN RICORRENTI") as ready parameter sets.
+
+Each function returns a plain dict of arrays and numbers for a one-call run, with its units
+and source; nothing here builds meshes.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from .helix import HELIX_PRESETS, helix_strands
+from .vertebrae import LUMBAR_PRESET
+
+
+def coronary_lad(points: int = 40) -> dict[str, Any]:
+    """S-shaped spine of the left anterior descending coronary artery, tapering to the tip.
+
+    x = 0.02 sin(pi t), y = -0.01 sin(2 pi t), z = 0.09 - 0.06 t (m), radius
+    0.003 (1 - 0.6 t) (3 mm to 1.2 mm), t = i / (points - 1); 40 points, 10 sides.
+    Returns {"spine": (n, 3), "radius": (n,), "segments": 10, "units": "m", "source"}.
+    """
+    n = int(points)
+    if n < 2:
+        raise ValueError("points must be >= 2")
+    t = np.arange(n) / (n - 1)
+    spine = np.stack(
+        [0.02 * np.sin(t * math.pi), -0.01 * np.sin(t * 2 * math.pi), 0.09 - t * 0.06], axis=1
+    )
+    return {
+        "name": "Coronary_LAD",
+        "spine": spine,
+        "radius": 0.003 * (1.0 - t * 0.6),
+        "segments": 10,
+        "units": "m",
+        "source": "catalogue, PATTERN RICORRENTI - Arteria coronaria (tubo su curva a S)",
+    }
+
+
+def dna_three_lines() -> dict[str, Any]:
+    """The catalogue's "DNA double helix in 3 lines": 20 points per strand,
+    s1 = (cos 0.628 i, sin 0.628 i, 0.034 i), s2 = -s1 in x, y (phase pi), tubes of radius
+    0.06 with 8 sides. 0.628 rad = 36 deg (10 per turn). Note: with radius 1 its rise 0.034
+    is 10x flatter than B-DNA's 0.34 nm per 1.0 nm radius (the "x10" slip of the catalogue);
+    `dna_b_form` gives the true proportions.
+    """
+    i = np.arange(20)
+    a = i * 0.628
+    s1 = np.stack([np.cos(a), np.sin(a), i * 0.034], axis=1)
+    s2 = np.stack([-np.cos(a), -np.sin(a), i * 0.034], axis=1)
+    return {
+        "name": "DNA_three_lines",
+        "strands": [s1, s2],
+        "strand_radius": 0.06,
+        "segments": 8,
+        "units": "catalogue units (1 = helix radius)",
+        "source": "catalogue, PATTERN RICORRENTI - DNA doppia elica in 3 righe",
+    }
+
+
+def dna_b_form(base_pairs: int = 20, scale: float = 1.0) -> dict[str, Any]:
+    """B-DNA with its published proportions (HELIX_PRESETS["b_dna"]), in nm times scale:
+    parameters for helix.helix_model plus the two strands' points."""
+    p = HELIX_PRESETS["b_dna"]
+    return {
+        "name": "DNA_B_form",
+        "steps": int(base_pairs),
+        "rise": p.rise,
+        "twist": p.twist,
+        "radius": p.radius,
+        "strands": 2,
+        "strand_radius": 0.08,
+        "scale": float(scale),
+        "points": helix_strands(base_pairs, p.rise, p.twist, p.radius, 2) * scale,
+        "units": "nm x scale",
+        "source": p.source,
+    }
+
+
+def lumbar_spine() -> dict[str, Any]:
+    """Parameters of vertebrae.vertebral_chain for the lumbar column L5..L1 (m)."""
+    return {k: (list(v) if isinstance(v, list) else v) for k, v in LUMBAR_PRESET.items()}
+
+
+PRESETS = {
+    "coronary_lad": coronary_lad,
+    "dna_three_lines": dna_three_lines,
+    "dna_b_form": dna_b_form,
+    "lumbar_spine": lumbar_spine,
+}

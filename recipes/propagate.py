@@ -1,0 +1,393 @@
+"""Matrix propagation M(n+1) = M(n) . T(d) . R(alpha, beta) (catalogue, Sez. 7).
+
+Every element of a chain (vertex, bone, vertebra, branch) is derived from the previous one in
+the previous one's local coordinates: advance d along local Z, then rotate by Rx(alpha) Ry(beta).
+The catalogue runs this as a Python loop of 4x4 products and re-orthonormalizes every 10-20
+steps to stop the drift that n sequential products accumulate.
+
+Here the per-step transforms are known in advance (constant angles, tables, or noise drawn
+along the step index), so the chain is an inclusive prefix product: a Hillis-Steele scan over
+rigid transforms stored as (unit quaternion, translation), log2(n) batched compositions with
+no per-step Python loop. Each output frame is the product of only ceil(log2 n) compositions
+(not n), and the quaternions are renormalized after every level of the scan — that is the
+re-orthonormalization, done at every level rather than every k steps, and a unit quaternion's
+matrix is orthonormal to round-off by construction.
+
+The rotation helpers here (quaternions, minimal rotations, rotation-minimizing transport of a
+frame along given tangents) are shared by tropism, waypoints, helix and vertebrae.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import numpy as np
+
+from . import checks, noise
+from .errors import InvalidInput
+from .frames import Frames
+
+#: Largest chain one call may build (the (n, 4, 4) float64 output alone is 128 MB at 1e6).
+MAX_STEPS = 1_000_000
+
+_EPS = 1e-12
+
+
+# --- quaternions (w, x, y, z), unit, acting as q v q* ------------------------------------------
+
+
+def quat_multiply(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Hamilton product a*b of quaternion arrays (..., 4) stored (w, x, y, z)."""
+    aw, ax, ay, az = np.moveaxis(a, -1, 0)
+    bw, bx, by, bz = np.moveaxis(b, -1, 0)
+    return np.stack(
+        [
+            aw * bw - ax * bx - ay * by - az * bz,
+            aw * bx + ax * bw + ay * bz - az * by,
+            aw * by - ax * bz + ay * bw + az * bx,
+            aw * bz + ax * by - ay * bx + az * bw,
+        ],
+        axis=-1,
+    )
+
+
+def quat_rotate(q: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """Rotate vectors v (..., 3) by unit quaternions q (..., 4) (broadcasting)."""
+    w = q[..., :1]
+    u = q[..., 1:]
+    uv = np.cross(u, v)
+    return v + 2.0 * (w * uv + np.cross(u, uv))
+
+
+def quat_to_matrix(q: np.ndarray) -> np.ndarray:
+    """Rotation matrices (..., 3, 3) of unit quaternions (..., 4)."""
+    w, x, y, z = np.moveaxis(q, -1, 0)
+    m = np.empty((*q.shape[:-1], 3, 3))
+    m[..., 0, 0] = 1 - 2 * (y * y + z * z)
+    m[..., 0, 1] = 2 * (x * y - w * z)
+    m[..., 0, 2] = 2 * (x * z + w * y)
+    m[..., 1, 0] = 2 * (x * y + w * z)
+    m[..., 1, 1] = 1 - 2 * (x * x + z * z)
+    m[..., 1, 2] = 2 * (y * z - w * x)
+    m[..., 2, 0] = 2 * (x * z - w * y)
+    m[..., 2, 1] = 2 * (y * z + w * x)
+    m[..., 2, 2] = 1 - 2 * (x * x + y * y)
+    return m
+
+
+def matrix_to_quat(m: np.ndarray) -> np.ndarray:
+    """Unit quaternion (4,) of a 3x3 rotation matrix (Shepperd's method: no small divisor)."""
+    tr = m[0, 0] + m[1, 1] + m[2, 2]
+    diag = (tr, m[0, 0], m[1, 1], m[2, 2])
+    k = int(np.argmax(diag))
+    if k == 0:
+        s = math.sqrt(1.0 + tr) * 2.0
+        q = [0.25 * s, (m[2, 1] - m[1, 2]) / s, (m[0, 2] - m[2, 0]) / s, (m[1, 0] - m[0, 1]) / s]
+    elif k == 1:
+        s = math.sqrt(1.0 + m[0, 0] - m[1, 1] - m[2, 2]) * 2.0
+        q = [(m[2, 1] - m[1, 2]) / s, 0.25 * s, (m[0, 1] + m[1, 0]) / s, (m[0, 2] + m[2, 0]) / s]
+    elif k == 2:
+        s = math.sqrt(1.0 + m[1, 1] - m[0, 0] - m[2, 2]) * 2.0
+        q = [(m[0, 2] - m[2, 0]) / s, (m[0, 1] + m[1, 0]) / s, 0.25 * s, (m[1, 2] + m[2, 1]) / s]
+    else:
+        s = math.sqrt(1.0 + m[2, 2] - m[0, 0] - m[1, 1]) * 2.0
+        q = [(m[1, 0] - m[0, 1]) / s, (m[0, 2] + m[2, 0]) / s, (m[1, 2] + m[2, 1]) / s, 0.25 * s]
+    q = np.array(q)
+    return q / np.linalg.norm(q)
+
+
+def axis_angle_quat(axis: np.ndarray, angle: np.ndarray) -> np.ndarray:
+    """Unit quaternions (..., 4) rotating by angle (...,) radians about unit axis (..., 3)."""
+    half = 0.5 * np.asarray(angle, dtype=np.float64)
+    return np.concatenate([np.cos(half)[..., None], np.sin(half)[..., None] * axis], axis=-1)
+
+
+def _normalize(v: np.ndarray) -> np.ndarray:
+    n = np.linalg.norm(v, axis=-1, keepdims=True)
+    return v / np.maximum(n, _EPS)
+
+
+def any_perpendicular(t: np.ndarray) -> np.ndarray:
+    """A unit vector (m, 3) normal to each unit vector t (m, 3), in closed form.
+
+    Duff et al., "Building an Orthonormal Basis, Revisited", JCGT 6(1), 2017: no singular
+    direction (it only jumps where t_z changes sign, which callers tolerate).
+    """
+    t = np.atleast_2d(t)
+    sign = np.where(t[:, 2] >= 0.0, 1.0, -1.0)
+    a = -1.0 / (sign + t[:, 2])
+    b = t[:, 0] * t[:, 1] * a
+    return np.stack([1.0 + sign * t[:, 0] ** 2 * a, sign * b, -sign * t[:, 0]], axis=1)
+
+
+def minimal_rotation_quat(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Unit quaternions (m, 4) of the shortest rotation taking unit a to unit b (m, 3).
+
+    Blender's `Vector.rotation_difference`, vectorized: q = normalize(1 + a.b, a x b). Opposite
+    vectors have no unique shortest arc: a half turn about a closed-form perpendicular of a.
+    """
+    a = np.atleast_2d(a)
+    b = np.atleast_2d(b)
+    c = np.einsum("ij,ij->i", a, b)
+    q = np.concatenate([(1.0 + c)[:, None], np.cross(a, b)], axis=1)
+    opp = (1.0 + c) < 1e-12
+    if opp.any():
+        q[opp] = np.concatenate([np.zeros((int(opp.sum()), 1)), any_perpendicular(a[opp])], 1)
+    return _normalize(q)
+
+
+def minimal_rotation_matrices(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Rotation matrices (m, 3, 3) of the shortest arc from unit a to unit b (m, 3)."""
+    return quat_to_matrix(minimal_rotation_quat(a, b))
+
+
+# --- prefix product of rigid transforms --------------------------------------------------------
+
+
+def compose_prefix(q: np.ndarray, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Inclusive prefix products X_0 X_1 ... X_k of rigid transforms X_i = (q_i, t_i).
+
+    X maps x -> R(q) x + t; (qa, ta)(qb, tb) = (qa qb, ta + R(qa) tb), the earlier transform on
+    the left as in M(n+1) = M(n) A(n). Hillis-Steele scan: log2(n) whole-array levels; the
+    quaternions are renormalized after each level so round-off cannot leave the rotation group.
+    q (n, 4) unit, t (n, 3); returns new arrays of the same shapes.
+    """
+    q = q.copy()
+    t = t.copy()
+    n = len(q)
+    s = 1
+    while s < n:
+        qa, ta = q[:-s], t[:-s]
+        qb, tb = q[s:], t[s:]
+        t_new = ta + quat_rotate(qa, tb)
+        q_new = _normalize(quat_multiply(qa, qb))
+        q[s:] = q_new
+        t[s:] = t_new
+        s *= 2
+    return q, t
+
+
+def rigid_matrices(q: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """(n, 4, 4) homogeneous matrices of rigid transforms (q (n, 4), t (n, 3))."""
+    m = np.zeros((len(q), 4, 4))
+    m[:, :3, :3] = quat_to_matrix(q)
+    m[:, :3, 3] = t
+    m[:, 3, 3] = 1.0
+    return m
+
+
+def reorthonormalize(matrices: np.ndarray) -> np.ndarray:
+    """Nearest rigid transforms (polar decomposition via SVD) of (n, 4, 4) or (4, 4) matrices.
+
+    The rotation block becomes U V^T (the closest rotation in the Frobenius norm, unlike the
+    catalogue's per-column normalize, which leaves shear); translation is kept.
+    """
+    m = np.array(matrices, dtype=np.float64)
+    single = m.ndim == 2
+    m = m.reshape(-1, 4, 4)
+    u, _, vt = np.linalg.svd(m[:, :3, :3])
+    d = np.sign(np.linalg.det(u @ vt))
+    u[:, :, 2] *= d[:, None]
+    m[:, :3, :3] = u @ vt
+    m[:, 3, :] = [0.0, 0.0, 0.0, 1.0]
+    return m[0] if single else m
+
+
+def _start_transform(start: object, field: str = "start") -> tuple[np.ndarray, np.ndarray]:
+    """(q (4,), t (3,)) of a 4x4 start matrix; refuses non-rigid or mirrored ones."""
+    if start is None:
+        return np.array([1.0, 0.0, 0.0, 0.0]), np.zeros(3)
+    m = np.asarray(start, dtype=np.float64)
+    if m.shape != (4, 4) or not np.isfinite(m).all():
+        raise InvalidInput(field, f"must be a finite 4x4 matrix, got shape {m.shape}")
+    r = m[:3, :3]
+    err = float(np.abs(r.T @ r - np.eye(3)).max())
+    if err > 1e-6 or np.linalg.det(r) <= 0:
+        raise InvalidInput(field, "rotation part must be orthonormal and right-handed (no scale)")
+    r = reorthonormalize(m)[:3, :3]
+    return matrix_to_quat(r), m[:3, 3].copy()
+
+
+# --- the propagation ---------------------------------------------------------------------------
+
+
+class Propagation(NamedTuple):
+    """positions (n + 1, 3) float64 (the start included); matrices (n + 1, 4, 4) float64 whose
+    columns are the local X, Y, Z axes and the position (Z is the growth direction)."""
+
+    positions: np.ndarray
+    matrices: np.ndarray
+
+
+def _per_step(value: object, field: str, steps: int) -> np.ndarray:
+    arr = np.asarray(value, dtype=np.float64)
+    if arr.ndim == 0:
+        arr = np.full(steps, float(arr))
+    if arr.shape != (steps,):
+        raise InvalidInput(field, f"needs one value or {steps} (one per step), got {arr.size}")
+    bad = ~np.isfinite(arr)
+    if bad.any():
+        raise InvalidInput(f"{field}[{int(np.argmax(bad))}]", "must be a finite number")
+    return arr
+
+
+def propagate(
+    steps: int,
+    step_length: float | np.ndarray,
+    alpha: float | np.ndarray = 0.0,
+    beta: float | np.ndarray = 0.0,
+    start: np.ndarray | None = None,
+) -> Propagation:
+    """Chain of frames M(i+1) = M(i) . T(d_i) . Rx(alpha_i) . Ry(beta_i) (Sez. 7).
+
+    steps:       number of steps n, 1..1,000,000.
+    step_length: d, scalar or (n,) > 0, model units: the advance along local Z.
+    alpha:       rotation about local X after the advance, radians; scalar or (n,) table.
+    beta:        rotation about local Y (after Rx), radians; scalar or (n,) table.
+                 For smooth organic variation pass `noise_angles(...)` arrays.
+    start:       (4, 4) rigid start matrix M(0) (default identity: origin, growing +Z).
+    Returns Propagation(positions (n+1, 3), matrices (n+1, 4, 4)).
+    Constant angles give a helix (a screw motion; see `constant_step_helix`).
+    """
+    n = checks.integer(steps, "steps", 1, MAX_STEPS)
+    d = checks.positive_array(step_length, "step_length", n)
+    a = _per_step(alpha, "alpha", n)
+    b = _per_step(beta, "beta", n)
+    q0, t0 = _start_transform(start)
+    # Step i as a rigid transform: x -> Rx Ry x + d e_z (T(d) applied after R in the product).
+    ha, hb = 0.5 * a, 0.5 * b
+    # Rx(a) Ry(b) as one quaternion product, written out: (ca, sa, 0, 0)(cb, 0, sb, 0).
+    ca, sa, cb, sb = np.cos(ha), np.sin(ha), np.cos(hb), np.sin(hb)
+    q = np.stack([ca * cb, sa * cb, ca * sb, sa * sb], axis=1)
+    t = np.zeros((n, 3))
+    t[:, 2] = d
+    qs = np.vstack([q0[None, :], q])
+    ts = np.vstack([t0[None, :], t])
+    qp, tp = compose_prefix(qs, ts)
+    # Frame i+1 is M0 A0 ... Ai, whose translation is where step i ends. The rotation of the
+    # last prefix element includes R_i: frame i+1's axes are already turned for the next step.
+    mats = rigid_matrices(qp, tp)
+    return Propagation(positions=tp.copy(), matrices=mats)
+
+
+def noise_angles(
+    steps: int,
+    amplitude: float,
+    frequency: float = 0.1,
+    seed: int = 0,
+    mean: float = 0.0,
+) -> np.ndarray:
+    """Smooth per-step angles (steps,) radians: mean + amplitude * 1D gradient noise.
+
+    amplitude: radians, >= 0 (the noise lies in about [-1, 1]).
+    frequency: noise lattice cells per step, > 0 (0.1: one smooth wiggle about every 10
+               steps). Random per-step angles zig-zag (catalogue, Sez. 10); gradient noise
+               along the step index bends smoothly.
+    """
+    n = checks.integer(steps, "steps", 1, MAX_STEPS)
+    amp = checks.number(amplitude, "amplitude", 0.0)
+    f = checks.number(frequency, "frequency", 0.0, lo_open=True)
+    m = checks.number(mean, "mean")
+    return m + amp * noise.perlin1(np.arange(n) * f, seed=seed)
+
+
+def constant_step_helix(alpha: float, beta: float, step_length: float) -> dict[str, object]:
+    """The helix that constant angles trace (Chasles: every rigid motion is a screw motion).
+
+    The per-step transform x -> R x + t (R = Rx(alpha) Ry(beta), t = d e_z, in the start
+    frame) is a rotation by theta about an axis u through point c plus a slide h along u.
+    The chain's positions lie on a helix about that axis with
+      theta = rotation angle of R, h = t . u, radius = |t - h u| / (2 sin(theta / 2)).
+    Returns dict: angle_per_step (rad), rise_per_step h (units), radius (units), pitch
+    (rise per full turn, units; inf when theta = 0), axis (3,) and axis_point c (3,) in the
+    start frame. theta = 0 gives a straight line (radius 0).
+    """
+    al = checks.number(alpha, "alpha")
+    be = checks.number(beta, "beta")
+    d = checks.number(step_length, "step_length", 0.0, lo_open=True)
+    q = quat_multiply(
+        np.array([math.cos(al / 2), math.sin(al / 2), 0.0, 0.0]),
+        np.array([math.cos(be / 2), 0.0, math.sin(be / 2), 0.0]),
+    )
+    t = np.array([0.0, 0.0, d])
+    s = float(np.linalg.norm(q[1:]))
+    theta = 2.0 * math.atan2(s, q[0])
+    if s < 1e-15:
+        return {
+            "angle_per_step": 0.0,
+            "rise_per_step": d,
+            "radius": 0.0,
+            "pitch": math.inf,
+            "axis": np.array([0.0, 0.0, 1.0]),
+            "axis_point": np.zeros(3),
+        }
+    u = q[1:] / s
+    h = float(t @ u)
+    tp = t - h * u
+    radius = float(np.linalg.norm(tp)) / (2.0 * math.sin(theta / 2.0))
+    # Axis point: the fixed point of x -> R x + tp in the plane normal to u, in closed form:
+    # c = tp / 2 + cot(theta / 2) / 2 * (u x tp).
+    c = 0.5 * tp + 0.5 / math.tan(theta / 2.0) * np.cross(u, tp)
+    return {
+        "angle_per_step": theta,
+        "rise_per_step": h,
+        "radius": radius,
+        "pitch": abs(h) * 2.0 * math.pi / theta,
+        "axis": u,
+        "axis_point": c,
+    }
+
+
+# --- rotation-minimizing transport along known tangents ----------------------------------------
+
+
+def _signed_angle(a: np.ndarray, b: np.ndarray, axis: np.ndarray) -> np.ndarray:
+    return np.arctan2(np.einsum("ij,ij->i", np.cross(a, b), axis), np.einsum("ij,ij->i", a, b))
+
+
+def _rotate_about(v: np.ndarray, axis: np.ndarray, angle: np.ndarray) -> np.ndarray:
+    c = np.cos(angle)[:, None]
+    s = np.sin(angle)[:, None]
+    dot = np.einsum("ij,ij->i", axis, v)[:, None]
+    return v * c + np.cross(axis, v) * s + axis * dot * (1.0 - c)
+
+
+def transport_frames(
+    points: np.ndarray, tangents: np.ndarray, initial_normal: np.ndarray | None = None
+) -> Frames:
+    """Frames along a path whose unit tangents are known: each frame is the previous one
+    turned by the minimal rotation from the previous tangent to this one (the catalogue's
+    `rotation_difference` update, Sez. 10-11), so no spurious twist is added.
+
+    points (n, 3), tangents (n, 3) (normalized here), initial_normal (3,) optional.
+    Vectorized and drift-free: each normal is stored as an angle about its tangent from a
+    closed-form reference normal; the minimal rotation of step i adds a known increment to
+    that angle, so the transport is one cumulative sum (as in frames.py), and every frame is
+    orthonormal by construction — there is nothing to re-orthonormalize.
+    Returns Frames (points, tangents, normals, binormals), (n, 3) float64.
+    """
+    pts = np.asarray(points, dtype=np.float64)
+    tan = _normalize(np.asarray(tangents, dtype=np.float64))
+    ref = any_perpendicular(tan)
+    if initial_normal is None:
+        up = np.array([0.0, 0.0, 1.0]) if abs(tan[0, 2]) < 0.9 else np.array([1.0, 0.0, 0.0])
+        r0 = up - np.dot(up, tan[0]) * tan[0]
+    else:
+        r0 = np.asarray(initial_normal, dtype=np.float64).reshape(3)
+        r0 = r0 - np.dot(r0, tan[0]) * tan[0]
+        if not np.isfinite(r0).all() or np.linalg.norm(r0) < 1e-9:
+            raise InvalidInput("initial_normal", "must not be parallel to the first direction")
+    r0 = r0 / np.linalg.norm(r0)
+    psi0 = _signed_angle(ref[:1], r0[None, :], tan[:1])
+    if len(tan) > 1:
+        q = minimal_rotation_quat(tan[:-1], tan[1:])
+        carried = quat_rotate(q, ref[:-1])
+        carried -= np.einsum("ij,ij->i", carried, tan[1:])[:, None] * tan[1:]
+        delta = _signed_angle(ref[1:], _normalize(carried), tan[1:])
+        psi = np.concatenate([psi0, psi0 + np.cumsum(delta)])
+    else:
+        psi = psi0
+    normals = _rotate_about(ref, tan, psi)
+    normals = _normalize(normals - np.einsum("ij,ij->i", normals, tan)[:, None] * tan)
+    return Frames(points=pts, tangents=tan, normals=normals, binormals=np.cross(tan, normals))
