@@ -57,7 +57,13 @@ fi
 stamp=.venv/.installed-$(sha1sum pyproject.toml | cut -c1-12)
 if [ ! -e "$stamp" ]; then
   .venv/bin/python -m pip install -q --upgrade pip >/dev/null 2>&1 || true
-  .venv/bin/python -m pip install -q -e ".[blender,dev]"
+  # pip keeps no HTTP cache here, so keep the big bpy wheel (~400 MB) in a wheelhouse of our
+  # own: a second clone (CI) installs it from disk instead of downloading it again.
+  WHEELS="${XDG_CACHE_HOME:-$HOME/.cache}/blender-procedural/wheels"
+  mkdir -p "$WHEELS"
+  ls "$WHEELS"/bpy-5.2.3-*.whl >/dev/null 2>&1 \
+    || .venv/bin/python -m pip download -q --no-deps -d "$WHEELS" "bpy==5.2.3"
+  .venv/bin/python -m pip install -q --find-links "$WHEELS" -e ".[blender,dev]"
   rm -f .venv/.installed-*
   touch "$stamp"
 fi
