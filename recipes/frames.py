@@ -61,10 +61,10 @@ def chord_parameter(points: np.ndarray, closed: bool) -> np.ndarray:
     return np.concatenate([[0.0], np.cumsum(seg)])
 
 
-def stencil_tangents(points: np.ndarray, closed: bool = False, width: int = 7) -> np.ndarray:
+def stencil_tangents(points: np.ndarray, closed: bool = False, width: int = 5) -> np.ndarray:
     """Unit tangents (n, 3): derivative of the local Lagrange interpolant in chord length.
 
-    A centred stencil of `width` points (sixth order for 7; shifted inward at the ends of an
+    A centred stencil of `width` points (fourth order for 5; shifted inward at the ends of an
     open curve, still of the same order, unlike a one-sided two-point difference; wrapped
     around a closed curve). Short inputs use every point. Vectorized over points: the loop
     runs over the stencil's width only. Where the derivative vanishes (a cusp) the chord
