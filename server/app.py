@@ -17,13 +17,16 @@ from recipes import __version__
 from . import tools
 from .bridge import Bridge
 from .config import Settings
+from .guidance import register_guidance
 from .tools.base import TOOLS, make_function
+from .tools.code import CODE_TOOL
 
 INSTRUCTIONS = """\
 Procedural modeling in a real Blender. Units are metres. Typical loop: build a shape
 (build_vessel, ...), read the statistics in the result (watertight, volume, boundary edges),
-look at render_preview, fix by calling the tool again with changed arguments, then
-export_scene. Errors name the field and the limit; a failed call leaves the scene unchanged."""
+look at render_preview, fix with edit_object (re-runs the recorded call with a few arguments
+changed), then export_scene. Errors name the field and the limit; a failed call leaves the scene
+unchanged. Which technique fits a request: suggest_technique, pages at technique://index."""
 
 
 def load_tools() -> None:
@@ -65,6 +68,8 @@ def create_server(
     )
     load_tools()
     for spec in TOOLS.values():
+        if spec.name == CODE_TOOL and not settings.allow_code:
+            continue  # the escape hatch exists only when enabled (BP_ALLOW_CODE=1, --allow-code)
         server.add_tool(
             make_function(spec, bridge, settings),
             name=spec.name,
@@ -73,5 +78,6 @@ def create_server(
             annotations=spec.annotations,
             structured_output=True,
         )
+    register_guidance(server)
     server.bridge = bridge  # type: ignore[attr-defined]  (for the CLI and tests)
     return server

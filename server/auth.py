@@ -21,6 +21,7 @@ import hmac
 import json
 import logging
 import os
+import re
 import secrets
 import time
 from collections.abc import Callable
@@ -38,7 +39,7 @@ from mcp.server.auth.provider import (
     TokenError,
     construct_redirect_uri,
 )
-from mcp.shared.auth import OAuthClientInformationFull, OAuthToken
+from mcp.shared.auth import InvalidScopeError, OAuthClientInformationFull, OAuthToken
 from pydantic import AnyHttpUrl, ValidationError
 
 log = logging.getLogger(__name__)
@@ -134,6 +135,29 @@ def load_static_token(out_dir: Path, environ: dict[str, str] | None = None) -> S
 # --- the OAuth authorization server --------------------------------------------------------
 
 
+SCOPE_TOKEN = re.compile(r"^[\x21\x23-\x5B\x5D-\x7E]{1,64}$")  # RFC 6749 §3.3 scope-token
+MAX_SCOPES = 16
+
+
+class OwnerClient(OAuthClientInformationFull):
+    """A registered client whose authorization requests may name any scopes.
+
+    This server has one permission (use the tools), so scopes mean nothing here; but clients
+    ask for some anyway: Claude Code registers without `scope` and then requests
+    `offline_access` (plus whatever the metadata lists), which the SDK's default check (only
+    the scopes given at registration) would refuse with invalid_scope. Any well-formed list is
+    granted as asked, and carried on the tokens.
+    """
+
+    def validate_scope(self, requested_scope: str | None) -> list[str] | None:
+        if requested_scope is None:
+            return None
+        scopes = requested_scope.split()
+        if len(scopes) > MAX_SCOPES or not all(SCOPE_TOKEN.match(s) for s in scopes):
+            raise InvalidScopeError(f"scope must be at most {MAX_SCOPES} RFC 6749 scope tokens")
+        return scopes
+
+
 @dataclass
 class Grant:
     """One issued token (stored under its digest), bound to a grant chain and a resource."""
@@ -194,7 +218,7 @@ class OwnerOAuthProvider:
         self.access_ttl = access_ttl
         self.refresh_ttl = refresh_ttl
         self.clock = clock
-        self.clients: dict[str, OAuthClientInformationFull] = {}
+        self.clients: dict[str, OwnerClient] = {}
         self.access: dict[str, Grant] = {}  # digest -> grant
         self.refresh: dict[str, Grant] = {}  # digest -> grant
         self.codes: dict[str, AuthorizationCode] = {}  # digest -> code (memory only)
@@ -209,8 +233,7 @@ class OwnerOAuthProvider:
         try:
             data = json.loads(self.state_path.read_text(encoding="utf-8"))
             clients = {
-                cid: OAuthClientInformationFull.model_validate(c)
-                for cid, c in data.get("clients", {}).items()
+                cid: OwnerClient.model_validate(c) for cid, c in data.get("clients", {}).items()
             }
             access = {k: Grant(**g) for k, g in data.get("access", {}).items()}
             refresh = {k: Grant(**g) for k, g in data.get("refresh", {}).items()}
@@ -268,7 +291,7 @@ class OwnerOAuthProvider:
             )
         if len(self.clients) >= MAX_CLIENTS:
             self._evict_client()
-        self.clients[client_info.client_id] = client_info
+        self.clients[client_info.client_id] = OwnerClient.model_validate(client_info.model_dump())
         log.info(
             "OAuth client registered: %s (%r) redirect %s",
             client_info.client_id,

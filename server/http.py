@@ -64,7 +64,7 @@ DEFAULT_PORT = 8765
 DEFAULT_PATH = "/mcp"
 PASSPHRASE_ENV = "BP_OAUTH_PASSPHRASE"
 WILDCARD_HOSTS = frozenset({"0.0.0.0", "::", ""})
-# Origins browsers-based MCP hosts send (Claude Desktop / claude.ai send Origin: https://claude.ai).
+# Origins that browser-based MCP hosts send (Claude Desktop sends Origin: https://claude.ai).
 DEFAULT_ORIGINS = ("https://claude.ai", "https://claude.com")
 AS_METADATA_PATH = "/.well-known/oauth-authorization-server"
 PRM_ROOT_PATH = "/.well-known/oauth-protected-resource"
@@ -475,10 +475,27 @@ def options_from_args(
         resource_url=args.resource_url,
         oauth=oauth,
         passphrase=env.get(args.oauth_passphrase_env or PASSPHRASE_ENV) if oauth else None,
-        access_ttl=args.oauth_access_ttl or ACCESS_TTL,
+        access_ttl=ACCESS_TTL if args.oauth_access_ttl is None else args.oauth_access_ttl,
         redirect_hosts=(*DEFAULT_REDIRECT_HOSTS, *(args.oauth_redirect_host or [])),
         allowed_origins=tuple(args.allow_origin or ()),
     )
+
+
+def apply_code_policy(settings: Settings, args: argparse.Namespace) -> None:
+    """execute_blender_code over HTTP only by an explicit `--allow-code` on this command line.
+
+    BP_ALLOW_CODE=1 is meant for stdio launches (a desktop client's config); an environment
+    left over in a shell must not open arbitrary Python to network clients, so HTTP ignores it.
+    """
+    explicit = bool(getattr(args, "allow_code", False))
+    if settings.allow_code and not explicit:
+        log.warning("BP_ALLOW_CODE is ignored over HTTP: pass --allow-code to mean it")
+    settings.allow_code = explicit
+    if explicit:
+        log.warning(
+            "execute_blender_code is ENABLED over HTTP: every token holder can run arbitrary "
+            "Python on this machine"
+        )
 
 
 def main(settings: Settings, args: argparse.Namespace) -> int:
@@ -486,6 +503,7 @@ def main(settings: Settings, args: argparse.Namespace) -> int:
     from .auth import load_static_token
 
     log_to_stderr()
+    apply_code_policy(settings, args)
     options = options_from_args(args)
     if problem := check_options(options):
         log.error("%s", problem)

@@ -179,7 +179,10 @@ def test_bad_token_is_refused_and_bridge_keeps_serving(bridge) -> None:
 def test_malformed_frames_never_crash_the_bridge(bridge, payload) -> None:
     port, token = _port_token(bridge)
     with socket.create_connection(("127.0.0.1", port), timeout=15) as s:
-        s.sendall(payload)
-        s.shutdown(socket.SHUT_WR)
-        s.recv(4096)  # an error frame or a close, never a hang
+        try:
+            s.sendall(payload)
+            s.shutdown(socket.SHUT_WR)
+            s.recv(4096)  # an error frame or a close, never a hang
+        except OSError:
+            pass  # the bridge closed first: also an answer
     assert BridgeClient("127.0.0.1", port, token).call("ping")[0]["pong"]
