@@ -39,7 +39,10 @@ log = logging.getLogger(__name__)
 IDLE_INTERVAL = 0.05  # s between polls with nothing going on: ~20 Hz costs nothing
 BUSY_INTERVAL = 0.0  # s: poll again on the next event-loop pass while bytes are moving
 READ_BUDGET = 64 << 20  # bytes read per connection per poll, so a huge upload never freezes the UI
-WRITE_TIMEOUT = BODY_TIMEOUT  # s a client may leave a reply unread before it is dropped
+WRITE_TIMEOUT = BODY_TIMEOUT  # s a client may stop reading a reply before it is dropped
+# s between panel redraws at most: a redraw per request would cost more than the request
+# (measured under software GL: 5 ms per ping without, 270 ms with a redraw after each).
+REDRAW_INTERVAL = 1.0
 UNSUPPORTED = "unsupported"  # error type: the operation exists, but not in this host
 
 DEFAULT_HOST = "127.0.0.1"
@@ -132,7 +135,7 @@ class _Conn:
     reader: FrameReader
     authed: bool = False
     out: deque[memoryview] = field(default_factory=deque)
-    out_since: float | None = None  # when the oldest unsent reply was queued
+    out_since: float | None = None  # when queued output last moved (None: nothing queued)
     closing: bool = False  # close once the queued reply is sent
 
 
@@ -144,8 +147,8 @@ class TimerHost:
     bpy call happens outside `poll`.
 
     after_mutation: called with the operation's name after each successful mutating call
-    (the GUI passes `push_undo_step`). on_change: called when clients or counters change
-    (the GUI redraws its panel).
+    (the GUI passes `push_undo_step`). on_change: called when clients or counters have
+    changed, at most every REDRAW_INTERVAL seconds (the GUI redraws its panel).
     """
 
     def __init__(
@@ -170,6 +173,8 @@ class TimerHost:
         self.requests = 0  # requests answered since start
         self.last_op: str | None = None
         self.last_ok = True
+        self._redraw_due = False
+        self._last_redraw = 0.0
         # bpy.app.timers identifies a function by the object itself: keep one bound method.
         self._timer: Callable[[], float | None] = self.poll
 
@@ -201,12 +206,20 @@ class TimerHost:
             self.listener.close()
             self.listener = None
         self._changed()
+        self._notify(time.monotonic(), force=True)
 
     # -- the timer -------------------------------------------------------------------------
     def poll(self) -> float | None:
         """One pass over the listener and every connection; seconds until the next pass."""
         if self.listener is None:
             return None
+        try:
+            return self._poll()
+        except Exception:  # Blender unregisters a timer that raises: log and keep serving
+            log.exception("bridge poll failed")
+            return IDLE_INTERVAL
+
+    def _poll(self) -> float:
         busy = self._accept()
         now = time.monotonic()
         for conn in list(self._conns):
@@ -221,6 +234,7 @@ class TimerHost:
             except (OSError, ValueError) as exc:
                 log.info("connection from %s dropped: %s", conn.peer, exc)
                 self._close(conn)
+        self._notify(now)
         return BUSY_INTERVAL if busy else IDLE_INTERVAL
 
     def _accept(self) -> bool:
@@ -281,21 +295,38 @@ class TimerHost:
         self._flush(conn)
         return True
 
-    def _run(self, frame: protocol.Frame) -> tuple[dict[str, Any], dict[str, Any]]:
-        header = frame.header
+    def _refusal(self, header: dict[str, Any]) -> dict[str, Any] | None:
+        """An error reply for what this host does not run, or None."""
         name = header.get("op")
         if name == "shutdown":
             # The headless bridge is the server's child and may be told to exit; this one
             # belongs to the person at the keyboard.
-            reply: tuple[dict[str, Any], dict[str, Any]] = (
-                protocol.error_header(
-                    header.get("id"),
-                    UNSUPPORTED,
-                    "this bridge runs inside an interactive Blender; stop it from the "
-                    "Procedural panel in the 3D Viewport's sidebar",
-                ),
-                {},
+            return protocol.error_header(
+                header.get("id"),
+                UNSUPPORTED,
+                "this bridge runs inside an interactive Blender; stop it from the "
+                "Procedural panel in the 3D Viewport's sidebar",
             )
+        op = dispatch.REGISTRY.get(name) if isinstance(name, str) else None
+        mode = bpy.context.mode
+        if op is not None and op.mutating and mode != "OBJECT":
+            # Edit and paint modes hold their own copy of the mesh, and their undo steps do
+            # not cover objects added or removed behind them: change the scene in Object Mode.
+            return protocol.error_header(
+                header.get("id"),
+                UNSUPPORTED,
+                f"Blender is in {mode} mode; switch to Object Mode (Tab) in the 3D "
+                f"Viewport, then retry {name}",
+            )
+        return None
+
+    def _run(self, frame: protocol.Frame) -> tuple[dict[str, Any], dict[str, Any]]:
+        header = frame.header
+        name = header.get("op")
+        refusal = self._refusal(header)
+        reply: tuple[dict[str, Any], dict[str, Any]]
+        if refusal is not None:
+            reply = refusal, {}
         else:
             t0 = time.perf_counter()
             reply = dispatch.handle(
@@ -333,6 +364,8 @@ class TimerHost:
                 n = conn.sock.send(view)
             except (BlockingIOError, InterruptedError):
                 return True
+            if n:
+                conn.out_since = time.monotonic()  # WRITE_TIMEOUT counts from the last progress
             if n < len(view):
                 conn.out[0] = view[n:]
             else:
@@ -359,11 +392,19 @@ class TimerHost:
                 self._changed()
 
     def _changed(self) -> None:
-        if self.on_change is not None:
-            try:
-                self.on_change()
-            except Exception:  # a redraw problem must never stop the bridge
-                log.exception("on_change failed")
+        self._redraw_due = True
+
+    def _notify(self, now: float, force: bool = False) -> None:
+        """Call on_change for changes since the last call, at most every REDRAW_INTERVAL s."""
+        if not self._redraw_due or self.on_change is None:
+            return
+        if not force and now - self._last_redraw < REDRAW_INTERVAL:
+            return
+        self._redraw_due, self._last_redraw = False, now
+        try:
+            self.on_change()
+        except Exception:  # a redraw problem must never stop the bridge
+            log.exception("on_change failed")
 
 
 def push_undo_step(op_name: str) -> None:
@@ -425,6 +466,7 @@ def load_token(renew: bool = False) -> str:
             return _state.token
     token = secrets.token_urlsafe(32)
     fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o600)
+    os.fchmod(fd, 0o600)  # also when an older file had wider permissions
     with os.fdopen(fd, "w", encoding="utf-8") as f:
         f.write(token)
     _state.token = token
@@ -494,14 +536,20 @@ def mcp_settings() -> str:
 
 
 def _tag_redraw() -> None:
-    """Redraw 3D Viewports, where the panel lives (state changed in a timer, not an event)."""
+    """Redraw the 3D Viewports' sidebars, where the panel lives (state changed in a timer).
+
+    Only the sidebar region: redrawing the whole viewport after every request would cost a
+    full scene draw each time.
+    """
     wm = bpy.context.window_manager
     if wm is None:
         return
     for window in wm.windows:
         for area in window.screen.areas:
             if area.type == "VIEW_3D":
-                area.tag_redraw()
+                for region in area.regions:
+                    if region.type == "UI":
+                        region.tag_redraw()
 
 
 class PROCEDURAL_OT_bridge_start(bpy.types.Operator):
@@ -592,7 +640,7 @@ class PROCEDURAL_PT_bridge(bpy.types.Panel):
         if host is not None and host.running:
             layout.operator(PROCEDURAL_OT_bridge_stop.bl_idname, icon="PAUSE")
             col = layout.column(align=True)
-            col.label(text=f"Listening on {host.host}:{host.port}", icon="LINKED")
+            col.label(text=f"{host.host}:{host.port}", icon="LINKED")
             col.label(text=f"{host.clients} client(s), {host.requests} request(s)")
             if host.last_op:
                 col.label(
@@ -601,7 +649,7 @@ class PROCEDURAL_PT_bridge(bpy.types.Panel):
         else:
             layout.operator(PROCEDURAL_OT_bridge_start.bl_idname, icon="PLAY")
             prefs = _prefs()
-            layout.label(text=f"Will listen on {prefs.host}:{prefs.port}", icon="UNLINKED")
+            layout.label(text=f"{prefs.host}:{prefs.port or 'any port'}", icon="UNLINKED")
             if _state.error:
                 layout.label(text=_state.error, icon="ERROR")
         box = layout.box()

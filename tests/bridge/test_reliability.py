@@ -80,7 +80,9 @@ def test_timeout_gives_a_clear_error_and_a_working_bridge(own_bridge) -> None:
 
 
 @pytest.mark.slow
-def test_8_concurrent_clients_x_100_calls_are_serialized_and_replies_never_cross(own_bridge) -> None:
+def test_8_concurrent_clients_x_100_calls_are_serialized_and_replies_never_cross(
+    own_bridge,
+) -> None:
     port, token = own_bridge.process.port, own_bridge.process.token
     n_clients, n_calls = 8, 100
     failures: list[str] = []

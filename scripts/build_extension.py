@@ -1,0 +1,282 @@
+"""Build the Blender extension zip: `python scripts/build_extension.py --out dist/`.
+
+What goes in (Blender installs each listed wheel into its extensions site-packages):
+
+- `__init__.py` (from blender_bridge/extension/) whose register() imports blender_bridge.gui;
+- blender_manifest.toml, from the template next to it, with this project's version and the
+  wheels below;
+- our own code as a pure-Python wheel (`pip wheel . --no-deps`: recipes, blender_bridge,
+  server), built from a clean copy of the sources so stale build files never leak in;
+- scipy for each Blender Python: cp311 (Blender 4.2 to 5.0, numpy 1.26) and cp313 (Blender
+  5.1 and later, numpy 2). numpy is not bundled: Blender ships its own.
+
+Downloads are cached under .cache/extension-wheels/, so a second build needs no network.
+The zip is made and checked by Blender's own extension CLI (blender_ext.py, found in the
+bpy wheel, or named with --blender-ext), the same code as `blender --command extension build`.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib.util
+import logging
+import os
+import re
+import shutil
+import subprocess
+import sys
+import tempfile
+import tomllib
+from pathlib import Path
+
+log = logging.getLogger("build_extension")
+
+REPO = Path(__file__).resolve().parent.parent
+TEMPLATE_DIR = REPO / "blender_bridge" / "extension"
+DEFAULT_CACHE = REPO / ".cache" / "extension-wheels"
+
+#: scipy 1.16.3: wheels for cp311 and cp313 on every platform below, on manylinux2014
+#: (glibc 2.17); requires numpy >=1.25.2,<2.6, i.e. both Blender 5.0's numpy 1.26 and
+#: Blender 5.2's numpy 2.x. (1.17 needs glibc 2.28 and numpy >= 1.26.4.)
+SCIPY = "1.16.3"
+#: Blender's Python versions: 3.11 for Blender 4.2-5.0, 3.13 for 5.1 and later.
+PYTHONS = ("3.11", "3.13")
+#: Blender platform -> (pip --platform tag, how a wheel filename for it starts/ends).
+PLATFORMS = {
+    "linux-x64": ("manylinux2014_x86_64", "manylinux", "x86_64"),
+    "windows-x64": ("win_amd64", "win_amd64", "win_amd64"),
+    "macos-arm64": ("macosx_12_0_arm64", "macosx", "arm64"),
+    "macos-x64": ("macosx_10_14_x86_64", "macosx", "x86_64"),
+}
+SOURCES = ("recipes", "blender_bridge", "server")
+IGNORE = shutil.ignore_patterns("__pycache__", "*.pyc", "*.egg-info")
+
+
+class BuildError(Exception):
+    """A step of the build failed; the message says which and why."""
+
+
+def run(cmd: list[str], what: str) -> str:
+    """Run a command; its stdout, or BuildError with its output."""
+    log.debug("running %s", " ".join(cmd))
+    proc = subprocess.run(cmd, capture_output=True, text=True, check=False)
+    if proc.returncode != 0:
+        raise BuildError(f"{what} failed (exit {proc.returncode}):\n{proc.stdout}{proc.stderr}")
+    return proc.stdout
+
+
+def project_version() -> str:
+    with open(REPO / "pyproject.toml", "rb") as f:
+        return str(tomllib.load(f)["project"]["version"])
+
+
+def find_blender_ext(explicit: str | None) -> Path:
+    """Blender's extension CLI: --blender-ext, $BP_BLENDER_EXT, or the one in the bpy wheel."""
+    for given in (explicit, os.environ.get("BP_BLENDER_EXT")):
+        if given:
+            path = Path(given)
+            if not path.is_file():
+                raise BuildError(f"--blender-ext: {path} is not a file")
+            return path
+    spec = importlib.util.find_spec("bpy")  # locates the wheel without importing Blender
+    if spec is not None and spec.origin:
+        found = sorted(
+            Path(spec.origin).parent.glob("*/scripts/addons_core/bl_pkg/cli/blender_ext.py")
+        )
+        if found:
+            return found[-1]
+    raise BuildError(
+        "Blender's extension CLI (blender_ext.py) was not found: install the bpy wheel "
+        "(make setup) or pass --blender-ext <Blender>/<version>/scripts/addons_core/bl_pkg/"
+        "cli/blender_ext.py"
+    )
+
+
+def _cached(cache: Path, pattern: str, platform: str | None = None) -> Path | None:
+    for path in sorted(cache.glob(pattern)):
+        if platform is None:
+            return path
+        _, head, tail = PLATFORMS[platform]
+        plat_tags = path.stem.split("-")[-1].split(".")
+        if any(t.startswith(head) and t.endswith(tail) for t in plat_tags):
+            return path
+    return None
+
+
+def scipy_wheel(cache: Path, python: str, platform: str) -> Path:
+    """The scipy wheel for one Python and platform, from the cache or downloaded into it."""
+    abi = "cp" + python.replace(".", "")
+    pattern = f"scipy-{SCIPY}-{abi}-{abi}-*.whl"
+    hit = _cached(cache, pattern, platform)
+    if hit is not None:
+        return hit
+    log.info("downloading scipy %s for Python %s on %s", SCIPY, python, platform)
+    run(
+        [
+            sys.executable,
+            "-m",
+            "pip",
+            "download",
+            f"scipy=={SCIPY}",
+            "--only-binary=:all:",
+            "--no-deps",
+            "--python-version",
+            python,
+            "--implementation",
+            "cp",
+            "--abi",
+            abi,
+            "--platform",
+            PLATFORMS[platform][0],
+            "--dest",
+            str(cache),
+            "--quiet",
+        ],
+        f"downloading scipy {SCIPY} for {abi} {platform}",
+    )
+    hit = _cached(cache, pattern, platform)
+    if hit is None:
+        raise BuildError(f"pip downloaded no scipy {SCIPY} wheel for {abi} {platform}")
+    return hit
+
+
+def project_wheel(cache: Path, dest: Path) -> Path:
+    """Our pure-Python wheel, built from a clean copy of the sources (offline once cached)."""
+    if _cached(cache, "setuptools-*.whl") is None:
+        log.info("downloading setuptools (the build backend) into the cache")
+        run(
+            [
+                sys.executable,
+                "-m",
+                "pip",
+                "download",
+                "setuptools>=77",
+                "--only-binary=:all:",
+                "--no-deps",
+                "--dest",
+                str(cache),
+                "--quiet",
+            ],
+            "downloading setuptools",
+        )
+    with tempfile.TemporaryDirectory(prefix="bp_wheel_src_") as tmp:
+        src = Path(tmp)
+        for name in ("pyproject.toml", "README.md"):
+            shutil.copy2(REPO / name, src / name)
+        for pkg in SOURCES:
+            shutil.copytree(REPO / pkg, src / pkg, ignore=IGNORE)
+        run(
+            [
+                sys.executable,
+                "-m",
+                "pip",
+                "wheel",
+                str(src),
+                "--no-deps",
+                "--no-index",
+                "--find-links",
+                str(cache),
+                "--wheel-dir",
+                str(dest),
+                "--quiet",
+            ],
+            "building the project wheel",
+        )
+    wheels = sorted(dest.glob("blender_procedural-*-py3-none-any.whl"))
+    if len(wheels) != 1:
+        raise BuildError(f"expected one blender_procedural wheel, found {wheels}")
+    return wheels[0]
+
+
+def write_manifest(dest: Path, version: str, platforms: list[str], wheels: list[str]) -> None:
+    """The template with version, platforms and wheels filled in (the rest kept verbatim)."""
+    text = (TEMPLATE_DIR / "blender_manifest.toml").read_text(encoding="utf-8")
+    fills = {
+        "version": f'"{version}"',
+        "platforms": "[" + ", ".join(f'"{p}"' for p in platforms) + "]",
+        "wheels": "[\n" + "".join(f'    "./wheels/{w}",\n' for w in wheels) + "]",
+    }
+    for key, value in fills.items():
+        text, n = re.subn(
+            rf"^{key} = .*$", lambda _m, k=key, v=value: f"{k} = {v}", text, flags=re.M
+        )
+        if n != 1:
+            raise BuildError(f"the manifest template must have exactly one '{key} = ' line")
+    # The template's opening comment is about the template; say where this file came from.
+    body = text.split("\n")
+    while body and body[0].startswith("#"):
+        body.pop(0)
+    text = "# Generated by scripts/build_extension.py from blender_bridge/extension/.\n"
+    text += "\n".join(body)
+    tomllib.loads(text)  # fail here, not in Blender, if the result is not TOML
+    (dest / "blender_manifest.toml").write_text(text, encoding="utf-8")
+
+
+def build(out: Path, cache: Path, platforms: list[str], blender_ext: str | None) -> list[Path]:
+    """Build (and validate) the extension zip(s) into out; return their paths."""
+    cli = find_blender_ext(blender_ext)
+    version = project_version()
+    cache.mkdir(parents=True, exist_ok=True)
+    out.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory(prefix="bp_extension_") as tmp:
+        stage = Path(tmp) / "blender_procedural"
+        wheel_dir = stage / "wheels"
+        wheel_dir.mkdir(parents=True)
+        shutil.copy2(TEMPLATE_DIR / "__init__.py", stage / "__init__.py")
+        wheels = [project_wheel(cache, wheel_dir)]
+        for platform in platforms:
+            for python in PYTHONS:
+                wheel = scipy_wheel(cache, python, platform)
+                shutil.copy2(wheel, wheel_dir / wheel.name)
+                wheels.append(wheel_dir / wheel.name)
+        write_manifest(stage, version, platforms, [w.name for w in wheels])
+        before = {p.name for p in out.glob("*.zip")}
+        cmd = [sys.executable, str(cli), "build", "--source-dir", str(stage)]
+        if len(platforms) > 1:
+            cmd += ["--output-dir", str(out), "--split-platforms"]
+        else:
+            cmd += ["--output-filepath", str(out / f"blender_procedural-{version}.zip")]
+        run(cmd, "Blender's extension build")
+    if len(platforms) > 1:
+        zips = sorted(out.glob(f"blender_procedural-{version}-*.zip"))
+    else:
+        zips = [out / f"blender_procedural-{version}.zip"]
+    zips = [z for z in zips if z.exists()]
+    if not zips:
+        raise BuildError(f"Blender's extension build wrote no zip into {out} (had {before})")
+    for z in zips:
+        run([sys.executable, str(cli), "validate", str(z)], f"validating {z.name}")
+        log.info("built %s (%.1f MB)", z, z.stat().st_size / 1e6)
+    return zips
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
+    p.add_argument("--out", default="dist", help="output folder for the zip (default dist/)")
+    p.add_argument("--cache", default=str(DEFAULT_CACHE), help="wheel download cache")
+    p.add_argument(
+        "--platform",
+        action="append",
+        choices=sorted(PLATFORMS),
+        help="Blender platform to bundle scipy for (repeatable; default linux-x64). Several "
+        "give one zip per platform.",
+    )
+    p.add_argument("--blender-ext", help="path to Blender's blender_ext.py (default: bpy's)")
+    p.add_argument("-v", "--verbose", action="store_true")
+    args = p.parse_args(argv)
+    logging.basicConfig(
+        level=logging.DEBUG if args.verbose else logging.INFO,
+        format="%(name)s: %(message)s",
+        stream=sys.stderr,
+    )
+    platforms = list(dict.fromkeys(args.platform or ["linux-x64"]))
+    try:
+        build(Path(args.out).resolve(), Path(args.cache).resolve(), platforms, args.blender_ext)
+    except BuildError as exc:
+        log.error("%s", exc)
+        return 1
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,95 @@
+"""viewport_screenshot: what the person at an interactive Blender sees in the 3D Viewport."""
+
+from __future__ import annotations
+
+import io
+
+from PIL import Image
+from pydantic import BaseModel, Field
+
+from ..images import fit, to_png
+from .base import Output, ToolEnv, tool
+from .render import _confined
+
+
+class ViewportScreenshotArgs(BaseModel):
+    view_only: bool = Field(
+        True,
+        description="Crop to the view region: drops the editor's header bar (toolbar and "
+        "sidebar stay where they overlap the view, as they do by default).",
+    )
+    max_size: int = Field(
+        1024, ge=64, le=4096, description="Longest side of the returned image (px)."
+    )
+    save_path: str | None = Field(
+        None, description="Also write the PNG here, relative to the output directory."
+    )
+
+
+class ViewportScreenshotResult(BaseModel):
+    width: int = Field(description="returned image width (px)")
+    height: int = Field(description="returned image height (px)")
+    captured_width: int = Field(description="the viewport area's size on screen (px)")
+    captured_height: int
+    perspective: str = Field(description="PERSP, ORTHO or CAMERA (looking through the camera)")
+    shading: str = Field(description="WIREFRAME, SOLID, MATERIAL or RENDERED")
+    view_location: list[float] = Field(description="the point the view orbits around (m)")
+    view_distance: float = Field(description="distance from the eye to view_location (m)")
+    image_bytes: int
+    saved_path: str | None = None
+
+
+@tool(
+    "viewport_screenshot",
+    ViewportScreenshotArgs,
+    ViewportScreenshotResult,
+    read_only=True,
+    idempotent=True,
+    timeout=60.0,
+)
+def viewport_screenshot(env: ToolEnv, args: ViewportScreenshotArgs) -> Output:
+    """Screenshot the 3D Viewport of the interactive Blender this server is attached to.
+
+    Shows the scene exactly as the user sees it (their view angle, shading, selection,
+    overlays). Only works with the Blender Procedural extension running in Blender's
+    interface; the embedded headless Blender has no viewport and answers 'unsupported':
+    use render_preview there.
+    """
+    save = None
+    if args.save_path is not None:
+        save = _confined(env.settings.out_dir, args.save_path)
+    res, att = env.call("viewport_screenshot")
+    im = Image.open(io.BytesIO(att["image"])).convert("RGB")
+    if args.view_only:
+        box = res["view_region"]
+        x, y = int(box["x"]), int(box["y"])
+        crop = (x, y, x + int(box["width"]), y + int(box["height"]))
+        # The region lies inside the area; clamp anyway in case of rounding at HiDPI scales.
+        crop = (max(crop[0], 0), max(crop[1], 0), min(crop[2], im.width), min(crop[3], im.height))
+        if crop[2] > crop[0] and crop[3] > crop[1]:
+            im = im.crop(crop)
+    scale = args.max_size / max(im.width, im.height)
+    if scale < 1:
+        im = im.resize(
+            (max(round(im.width * scale), 1), max(round(im.height * scale), 1)), Image.LANCZOS
+        )
+    png = fit(to_png(im))
+    w, h = Image.open(io.BytesIO(png)).size
+    if save is not None:
+        save.parent.mkdir(parents=True, exist_ok=True)
+        save.write_bytes(png)
+    out = ViewportScreenshotResult(
+        width=w,
+        height=h,
+        captured_width=res["width"],
+        captured_height=res["height"],
+        perspective=res["perspective"],
+        shading=res["shading"],
+        view_location=res["view_location"],
+        view_distance=res["view_distance"],
+        image_bytes=len(png),
+        saved_path=str(save) if save else None,
+    )
+    return Output(
+        out, f"3D Viewport screenshot, {w}x{h} px ({out.shading}, {out.perspective})", [png]
+    )
