@@ -43,7 +43,6 @@ WRITE_TIMEOUT = BODY_TIMEOUT  # s a client may stop reading a reply before it is
 # s between panel redraws at most: a redraw per request would cost more than the request
 # (measured under software GL: 5 ms per ping without, 270 ms with a redraw after each).
 REDRAW_INTERVAL = 1.0
-UNSUPPORTED = "unsupported"  # error type: the operation exists, but not in this host
 
 DEFAULT_HOST = "127.0.0.1"
 DEFAULT_PORT = 47615  # fixed by default, so the MCP server's settings stay valid across restarts
@@ -100,17 +99,7 @@ class FrameReader:
     def _advance(self) -> protocol.Frame | None:
         """The current buffer is full: move to the next stage, or decode the whole frame."""
         if self._stage == 0:
-            magic, head_len, payload_len = protocol.PREFIX.unpack(self._buf)
-            if magic != protocol.MAGIC:
-                raise protocol.ProtocolError("bad magic: not a Blender Procedural frame")
-            if head_len > protocol.MAX_HEADER_BYTES:
-                raise protocol.ProtocolError(
-                    f"declared header of {head_len} bytes exceeds {protocol.MAX_HEADER_BYTES}"
-                )
-            if payload_len > self.max_payload:
-                raise protocol.ProtocolError(
-                    f"declared payload of {payload_len} bytes exceeds {self.max_payload}"
-                )
+            head_len, payload_len = protocol.check_prefix(self._buf, self.max_payload)
             self._payload_len = payload_len
             self._stage, self._buf, self._got = 1, bytearray(head_len), 0
             if head_len:
@@ -303,7 +292,7 @@ class TimerHost:
             # belongs to the person at the keyboard.
             return protocol.error_header(
                 header.get("id"),
-                UNSUPPORTED,
+                protocol.UNSUPPORTED,
                 "this bridge runs inside an interactive Blender; stop it from the "
                 "Procedural panel in the 3D Viewport's sidebar",
             )
@@ -314,7 +303,7 @@ class TimerHost:
             # not cover objects added or removed behind them: change the scene in Object Mode.
             return protocol.error_header(
                 header.get("id"),
-                UNSUPPORTED,
+                protocol.UNSUPPORTED,
                 f"Blender is in {mode} mode; switch to Object Mode (Tab) in the 3D "
                 f"Viewport, then retry {name}",
             )

@@ -129,14 +129,22 @@ def recv(
             sock.settimeout(previous)
 
 
-def _recv_rest(sock: socket.socket, prefix: bytes, max_payload: int) -> Frame:
-    magic, head_len, payload_len = PREFIX.unpack(prefix)
+def check_prefix(prefix: bytes | bytearray, max_payload: int = MAX_PAYLOAD_BYTES) -> tuple[int, int]:
+    """(header length, payload length) of a frame prefix, checked against the limits before
+    anything is allocated; ProtocolError otherwise. Shared by every reader (blocking and
+    non-blocking hosts)."""
+    magic, head_len, payload_len = PREFIX.unpack(bytes(prefix))
     if magic != MAGIC:
         raise ProtocolError("bad magic: not a Blender Procedural frame")
     if head_len > MAX_HEADER_BYTES:
         raise ProtocolError(f"declared header of {head_len} bytes exceeds {MAX_HEADER_BYTES}")
     if payload_len > max_payload:
         raise ProtocolError(f"declared payload of {payload_len} bytes exceeds {max_payload}")
+    return head_len, payload_len
+
+
+def _recv_rest(sock: socket.socket, prefix: bytes, max_payload: int) -> Frame:
+    head_len, payload_len = check_prefix(prefix, max_payload)
     head = bytes(_recv_exact(sock, head_len))
     payload = _recv_exact(sock, payload_len) if payload_len else bytearray()
     return decode(head, payload)
@@ -207,4 +215,5 @@ UNKNOWN_OP = "unknown_operation"
 BLENDER_ERROR = "blender_error"  # Blender refused or failed; scene rolled back
 INTERNAL = "internal_error"  # a bug: scene rolled back, bridge still up
 TIMEOUT = "timeout"
+UNSUPPORTED = "unsupported"  # the operation needs another host (e.g. the GUI)
 BRIDGE_CRASHED = "bridge_crashed"

@@ -18,8 +18,6 @@ import bpy
 from .. import protocol
 from ..dispatch import OpError, Request, operation
 
-UNSUPPORTED = "unsupported"  # error type: the operation exists, but not in this Blender
-
 
 def _largest_view3d() -> tuple[Any, Any, Any] | None:
     """(window, area, main region) of the largest 3D Viewport in any window, or None."""
@@ -62,13 +60,13 @@ def viewport_screenshot(req: Request) -> dict[str, Any]:
     """Capture the largest 3D Viewport (header and side bars included) as a PNG attachment."""
     if bpy.app.background:
         raise OpError(
-            UNSUPPORTED,
+            protocol.UNSUPPORTED,
             "viewport_screenshot needs Blender's interface, and this bridge is headless (no "
             "window to capture); use render_preview for a picture of the scene",
         )
     found = _largest_view3d()
     if found is None:
-        raise OpError(UNSUPPORTED, "no 3D Viewport is open in any Blender window")
+        raise OpError(protocol.UNSUPPORTED, "no 3D Viewport is open in any Blender window")
     window, area, region = found
     fd, path = tempfile.mkstemp(suffix=".png", prefix="bp_viewport_")
     os.close(fd)
