@@ -1,0 +1,271 @@
+"""build_heart: the catalogue's four-chamber heart in one call, checked (units: metres).
+
+Order (the catalogue's REGOLE QUALITÀ 2: mesh base -> SubSurf (apply) -> Boolean -> materials):
+
+1. the shell: recipes.loft.build_shell through recipes.heart.HEART_SHELL_PROFILE (metres,
+   unit=1, closed and capped), z from the apex (0) to the base (height);
+2. Catmull-Clark subdivision applied (ops.surface.subdivided_mesh) BEFORE any boolean;
+3. the chambers' placement checked on that subdivided shell (recipes.heart.chambers_inside:
+   inside by winding number, wall = distance to the outer surface; chamber_overlaps: septa):
+   with strict, a chamber that breaks through the outer wall or two chambers that meet are
+   refused before anything is carved;
+4. the four chambers (LV, RV, LA, RA) carved one after the other as cavities (ops.cavity.carve:
+   each checked, bp_cavity ids 1..4 in that order), the endocardium material carried onto
+   their walls;
+5. the result must be ONE watertight object with 1 + 4 closed shells (the outer surface and
+   the four cavity walls): with strict, anything else is an error and nothing is left.
+
+Anatomical sources: recipes/heart.py (Lang et al., ASE/EACVI chamber quantification, J Am Soc
+Echocardiogr 28(1), 2015; Gray's Anatomy, 42nd ed.).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import bpy
+import numpy as np
+
+from recipes import checks
+from recipes.errors import InvalidInput
+from recipes.heart import (
+    HEART_HEIGHT,
+    MATERIALS,
+    MIN_WALL,
+    HeartSpec,
+    chamber_overlaps,
+    chamber_samples,
+)
+from recipes.loft import build_shell
+from recipes.measure import mesh_stats
+from recipes.mesh import MeshArrays
+from recipes.meshops import triangulate
+
+from .. import protocol
+from ..dispatch import OpError, Request, operation
+from ..materials import check_color, ensure_material, material_names
+from ..meshes import create_object, mesh_arrays
+from ..scene import new_name
+from .cavity import (
+    MAX_CUTTER_SUBDIVISIONS,
+    _remove_object_and_mesh,
+    carve,
+    cavity_ids,
+    check_solver,
+    ellipsoid_cutter,
+    material_indices,
+)
+from .surface import subdivided_mesh, subdivision_cap, swap_mesh
+from .vessel import max_vertices
+
+SOURCES = [
+    "Lang RM et al., Recommendations for Cardiac Chamber Quantification by Echocardiography "
+    "in Adults (ASE/EACVI), J Am Soc Echocardiogr 28(1):1-39, 2015",
+    "Gray's Anatomy, 42nd ed., the heart (size ~12 x 8-9 x 6 cm, wall thicknesses)",
+    "catalogue: LOFT DA PROFILI (HEART_FRAMES), BOOLEAN PER CAVITA' INTERNE (add_cavity)",
+]
+CHAMBER_ORDER = ("LV", "RV", "LA", "RA")
+CHAMBER_NAMES = {
+    "LV": "left ventricle",
+    "RV": "right ventricle",
+    "LA": "left atrium",
+    "RA": "right atrium",
+}
+IDENTITY = np.eye(4).tolist()
+
+
+def chamber_walls(
+    shell: MeshArrays, chambers: dict[str, Any], subdivisions: int = 3
+) -> dict[str, dict[str, Any]]:
+    """recipes.heart.chambers_inside's report, measured with Blender's BVH tree: for points
+    on each chamber's analytic surface (642 at subdivisions 3), the exact closest point on the
+    closed outer shell; the wall is that distance, signed by the side of the closest face
+    (outward normal: positive inside). O(P log F) instead of the winding number's O(P F),
+    which took 12 s for the subdivided heart; tests check both agree."""
+    from mathutils import Vector
+    from mathutils.bvhtree import BVHTree
+
+    F, _ = triangulate(shell)
+    tree = BVHTree.FromPolygons(shell.vertices.astype(np.float64).tolist(), F.tolist())
+    out: dict[str, dict[str, Any]] = {}
+    for name, ch in chambers.items():
+        P = chamber_samples(ch, subdivisions)
+        signed = np.empty(len(P))
+        for i, p in enumerate(P):
+            loc, nrm, _idx, dist = tree.find_nearest(Vector(p))
+            side = (np.asarray(loc) - p) @ np.asarray(nrm)
+            signed[i] = dist if side >= 0 else -dist
+        i = int(np.argmin(signed))
+        need = MIN_WALL.get(name, 0.002)
+        out[name] = {
+            "inside": bool((signed > 0).all()),
+            "outside_fraction": float((signed <= 0).mean()),
+            "min_wall_m": float(signed[i]),
+            "min_wall_required_m": need,
+            "ok": bool((signed > 0).all() and signed[i] >= need),
+            "thinnest_at": P[i].tolist(),
+            "volume_ml": ch.volume() * 1e6,
+        }
+    return out
+
+
+def _overrides(a: dict[str, Any]) -> dict[str, dict[str, Any]]:
+    out: dict[str, dict[str, Any]] = {}
+    for ch in CHAMBER_ORDER:
+        low = ch.lower()
+        for key in ("center", "semi_axes"):
+            v = a.get(f"{low}_{key}")
+            if v is not None:
+                out.setdefault(ch, {})[key] = v
+    return out
+
+
+def _field(name: str, key: str = "center") -> str:
+    return f"{name.lower()}_{key}"
+
+
+@operation("build_heart", mutating=True)
+def build_heart(req: Request) -> dict[str, Any]:
+    """Shell, subdivision, four checked cavities, two materials: one manifold object."""
+    a = req.args
+    height = checks.number(a.get("height", HEART_HEIGHT), "height", 0.02, 1.0)
+    segments = checks.integer(a.get("segments", 64), "segments", 16, 256)
+    levels = checks.integer(a.get("subdivision_levels", 2), "subdivision_levels", 0, 3)
+    solver = check_solver(a.get("solver", "MANIFOLD"))
+    csub = checks.integer(
+        a.get("cutter_subdivisions", 3), "cutter_subdivisions", 1, MAX_CUTTER_SUBDIVISIONS
+    )
+    strict = a.get("strict", True)
+    if not isinstance(strict, bool):
+        raise InvalidInput("strict", "must be true or false")
+    smooth = bool(a.get("smooth", True))
+    myo_color = check_color(a.get("myocardium_color"), "myocardium_color")
+    endo_color = check_color(a.get("endocardium_color"), "endocardium_color")
+    name = new_name(a.get("name"), "Heart")
+    try:
+        spec = HeartSpec().with_overrides(
+            total_height=height, segments=segments, chambers=_overrides(a)
+        )
+    except InvalidInput as exc:  # chambers.LV.center -> lv_center (the tool's own field)
+        parts = exc.field.split(".")
+        if len(parts) >= 3 and parts[0] == "chambers":
+            raise InvalidInput(_field(parts[1], parts[2]) + exc.field[len(".".join(parts[:3])) :],
+                               exc.message) from None  # fmt: skip
+        raise
+    cap = max_vertices(req)
+    shell = build_shell(spec.profile, total_height=spec.total_height, unit=1.0,
+                        segments=spec.segments, max_vertices=cap)  # fmt: skip
+    n_pred = subdivision_cap(shell, levels, cap, "subdivision_levels")["vertices"]
+    checks.vertex_cap(n_pred + len(spec.chambers) * (10 * 4**csub + 2), cap)
+
+    # Checked: build (every new datablock is rolled back if a later step fails).
+    myo = ensure_material("myocardium", myo_color)[0]
+    endo = ensure_material("endocardium", endo_color)[0]
+    obj = create_object(name, shell, recipe=req.recipe(), smooth=smooth, materials=[myo, endo])
+    cur = subdivided_mesh(obj.data, IDENTITY, levels) if levels else obj.data.copy()
+    outer = mesh_arrays(cur)
+    outer_stats = mesh_stats(outer)
+    if not outer_stats["watertight"]:
+        raise OpError(protocol.INTERNAL, "the subdivided shell is not watertight")
+    inside = chamber_walls(outer, spec.chambers)
+    gaps = chamber_overlaps(spec.chambers, subdivisions=3)
+    warnings = []
+    for nm, res in inside.items():
+        if not res["inside"]:
+            msg = (
+                f"the {CHAMBER_NAMES.get(nm, nm)} ({nm}) breaks through the outer wall: "
+                f"{res['outside_fraction']:.0%} of its surface lies outside the shell "
+                f"(deepest {-res['min_wall_m'] * 1e3:.1f} mm, near {np.round(res['thinnest_at'], 4).tolist()})"
+            )
+            if strict:
+                raise InvalidInput(_field(nm), msg + "; move or shrink it, or strict=false")
+            warnings.append(msg)
+        elif not res["ok"]:
+            warnings.append(
+                f"{nm} wall {res['min_wall_m'] * 1e3:.1f} mm is thinner than the plausible "
+                f"{res['min_wall_required_m'] * 1e3:.1f} mm"
+            )
+    for pair, g in gaps.items():
+        if g["intersect"]:
+            msg = f"chambers {pair} overlap: the boolean would merge the two cavities"
+            if strict:
+                second = pair.split("-")[1]
+                raise InvalidInput(_field(second), msg + "; move or shrink one, or strict=false")
+            warnings.append(msg)
+
+    reports: dict[str, dict[str, Any]] = {}
+    st = outer_stats
+    for nm, ch in spec.chambers.items():
+        cutter = ellipsoid_cutter(ch.center, ch.semi_axes, ch.rotation, csub, f"_bp_cut_{nm}")
+        try:
+            new, rep, st = carve(
+                cur, IDENTITY, cutter, solver, endo, 0.02, _field(nm), smooth, before=st
+            )
+        finally:
+            _remove_object_and_mesh(cutter)
+        bpy.data.meshes.remove(cur)
+        cur = new
+        reports[nm] = rep
+    swap_mesh(obj, cur)
+
+    n_ch = len(spec.chambers)
+    ok = st["watertight"] and st["closed_shells"] == 1 + n_ch and st["parts"] == 1 + n_ch
+    if not ok and strict:
+        raise OpError(
+            protocol.INVALID_INPUT,
+            f"the heart came out with {st['closed_shells']} closed shells and {st['parts']} "
+            f"parts (watertight {st['watertight']}); expected {1 + n_ch}: the outer surface and "
+            f"{n_ch} enclosed cavities. Verdicts: "
+            + ", ".join(f"{k}: {r['verdict']}" for k, r in reports.items()),
+            None,
+        )
+    ids = cavity_ids(obj.data)
+    mi = material_indices(obj.data)
+    walls_on_endo = bool((mi[ids > 0] == 1).all())
+    chambers = {}
+    for nm, ch in spec.chambers.items():
+        rep, ins = reports[nm], inside[nm]
+        chambers[nm] = {
+            "name": CHAMBER_NAMES.get(nm, nm),
+            "cavity_id": rep["cavity_id"],
+            "center_m": list(ch.center),
+            "semi_axes_m": list(ch.semi_axes),
+            "volume_ml": round(ins["volume_ml"], 3),
+            "carved_volume_ml": round((rep["volume_drop"] or 0.0) * 1e6, 3),
+            "cutter_volume_ml": round(rep["expected_drop"] * 1e6, 3),
+            "verdict": rep["verdict"],
+            "enclosed": rep["enclosed"],
+            "inside": ins["inside"],
+            "min_wall_mm": round(ins["min_wall_m"] * 1e3, 2),
+            "min_wall_required_mm": round(MIN_WALL.get(nm, 0.002) * 1e3, 2),
+            "wall_ok": ins["ok"],
+            "thinnest_at_m": [round(x, 5) for x in ins["thinnest_at"]],
+            "wall_faces": int((ids == rep["cavity_id"]).sum()),
+            "solver_used": rep["solver_used"],
+        }
+    # The object sits at the origin with no modifiers: st (world space) is its report.
+    out = {"name": obj.name, "type": obj.type, "stats": st, "materials": material_names(obj.data)}
+    out["heart"] = {
+        "units": "metres (1 Blender unit = 1 m); volumes in ml (1 ml = 1e-6 m^3)",
+        "height_m": spec.total_height,
+        "subdivision_levels": levels,
+        "solver": solver,
+        "closed_shells": st["closed_shells"],
+        "parts": st["parts"],
+        "inner_cavities": st["closed_shells"] - 1,
+        "expected_shells": 1 + n_ch,
+        "one_manifold_object": bool(ok),
+        "shell_volume_ml": round(outer_stats["volume"] * 1e6, 3),
+        "myocardium_volume_ml": round((st["volume"] or 0.0) * 1e6, 3),
+        "chambers": chambers,
+        "septa_mm": {p: round(g["gap_m"] * 1e3, 2) for p, g in gaps.items()},
+        "materials": {
+            "myocardium": int((mi == 0).sum()),
+            "endocardium": int((mi == 1).sum()),
+        },
+        "material_colors": {k: list(v["color"]) for k, v in MATERIALS.items()},
+        "cavity_walls_on_endocardium": walls_on_endo,
+        "warnings": warnings,
+        "sources": SOURCES,
+    }
+    return out
