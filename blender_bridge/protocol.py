@@ -69,7 +69,9 @@ def encode(header: dict[str, Any], attachments: dict[str, Any] | None = None) ->
             arr = np.ascontiguousarray(value)
             if arr.dtype.name not in ALLOWED_DTYPES:
                 raise ProtocolError(f"attachment {name!r}: dtype {arr.dtype} not allowed")
-            buf = memoryview(arr).cast("B")
+            # Flat first: memoryview refuses to cast a view with a 0 in its shape, e.g. the
+            # (0, 2) edge array of a point cloud (the shape travels in the header).
+            buf = memoryview(arr.reshape(-1)).cast("B")
             descr.append(
                 {
                     "name": name,

@@ -230,14 +230,6 @@ HEART_FRAMES_M = [
     [0.54, 0.043, 0.031, -0.002, 180, 340, 0.0043],
     [1.00, 0.010, 0.008, 0.0, 0, 0, 0.0],
 ]
-CHAMBERS = [
-    # The catalogue's four cavities: centre (m), semi-axes (m).
-    ("LV", [0.02, 0.0, 0.04], [0.025, 0.020, 0.045]),
-    ("RV", [-0.02, 0.015, 0.04], [0.016, 0.012, 0.038]),
-    ("LA", [0.01, -0.01, 0.085], [0.017, 0.013, 0.016]),
-    ("RA", [-0.02, -0.01, 0.085], [0.018, 0.015, 0.021]),
-]
-
 # --- the catalogue -----------------------------------------------------------------------------
 
 TECHNIQUES: tuple[Technique, ...] = (
@@ -312,16 +304,24 @@ TECHNIQUES: tuple[Technique, ...] = (
         example=(
             Call(
                 "build_shell",
-                {"frames": HEART_FRAMES_M, "total_height": 0.13, "segments": 32, "name": "Shell"},
-                "Rows (z_norm, rx, ry, offset_x, bump_start_deg, bump_end_deg, bump_k) in metres.",
+                {
+                    "profiles": HEART_FRAMES_M,
+                    "total_height": 0.13,
+                    "unit": 1.0,
+                    "segments": 32,
+                    "rings_between": 4,
+                    "name": "Shell",
+                },
+                "Rows (z_norm, rx, ry, offset_x, bump_start_deg, bump_end_deg, bump_k) in metres "
+                "(unit=1); rings_between adds smooth (PCHIP) rings between table rows.",
             ),
         ),
         parameters=(
-            Param("frames[].z_norm", "-", "0 (apex) .. 1 (base)", "ring height as a fraction"),
-            Param("frames[].rx, ry", "m", "heart: 0.043 x 0.031 at z_norm 0.54", "semi-axes"),
-            Param("frames[].offset_x", "m", "-0.002", "lateral shift of the ring centre"),
+            Param("profiles[].z_norm", "-", "0 (apex) .. 1 (base)", "ring height as a fraction"),
+            Param("profiles[].rx, ry", "m", "heart: 0.043 x 0.031 at z_norm 0.54", "semi-axes"),
+            Param("profiles[].offset_x", "m", "-0.002", "lateral shift of the ring centre"),
             Param(
-                "frames[].bump_start/end/k",
+                "profiles[].bump_start/end/k",
                 "deg, deg, m",
                 "180, 340, 0.0043 (right ventricle)",
                 "angular range and height of a radial bump",
@@ -364,22 +364,23 @@ TECHNIQUES: tuple[Technique, ...] = (
             "add_cavity",
             "assign_cavity_material",
             "build_vessel",
+            "cutaway_preview",
         ),
         example=(
-            Call("build_heart", {"name": "Heart"}, "One call: shell, four chambers, materials."),
             Call(
-                "build_shell",
-                {"frames": HEART_FRAMES_M, "total_height": 0.13, "segments": 32, "name": "Heart"},
+                "build_heart",
+                {"height": 0.13, "name": "Heart"},
+                "One call: loft, subdivide, four chambers (ASE-range defaults), materials.",
             ),
-            Call("subdivide", {"name": "Heart", "levels": 2}, "Subdivide BEFORE the boolean."),
-            *(
-                Call("add_cavity", {"name": "Heart", "center": c, "semi_axes": s, "label": n})
-                for n, c, s in CHAMBERS
-            ),
-            Call("assign_cavity_material", {"name": "Heart", "material": "Endocardium"}),
             Call(
                 "build_vessel",
                 {"spine": LAD, "radii": LAD_RADII, "segments": 10, "name": "Coronary_LAD"},
+                "The catalogue's LAD coronary: S curve, 3 mm radius tapering to 1.2 mm.",
+            ),
+            Call(
+                "cutaway_preview",
+                {"axis": "y", "size": 256},
+                "Look inside: the chambers, cut open.",
             ),
         ),
         fallback=(
@@ -390,25 +391,32 @@ TECHNIQUES: tuple[Technique, ...] = (
             ),
         ),
         parameters=(
-            Param("total_height", "m", "0.13", "apex to base of an adult heart"),
+            Param("height", "m", "0.13 (Gray's: ~12 cm)", "apex to base of an adult heart"),
             Param(
-                "LV semi-axes", "m", "0.025 x 0.020 x 0.045 at (0.02, 0, 0.04)", "left ventricle"
-            ),
-            Param(
-                "RV semi-axes",
+                "lv_center / lv_semi_axes",
                 "m",
-                "0.016 x 0.012 x 0.038 at (-0.02, 0.015, 0.04)",
-                "right ventricle",
+                "(0.011, -0.001, 0.048) / 0.020 x 0.016 x 0.031",
+                "left ventricle (catalogue: 0.025 x 0.020 x 0.045 at (0.02, 0, 0.04))",
             ),
             Param(
-                "LA semi-axes", "m", "0.017 x 0.013 x 0.016 at (0.01, -0.01, 0.085)", "left atrium"
-            ),
-            Param(
-                "RA semi-axes",
+                "rv_center / rv_semi_axes",
                 "m",
-                "0.018 x 0.015 x 0.021 at (-0.02, -0.01, 0.085)",
-                "right atrium",
+                "(-0.022, 0.008, 0.050) / 0.009 x 0.011 x 0.028",
+                "right ventricle (catalogue: 0.016 x 0.012 x 0.038)",
             ),
+            Param(
+                "la_center / la_semi_axes",
+                "m",
+                "(0.013, -0.008, 0.097) / 0.014 x 0.012 x 0.014",
+                "left atrium (catalogue: 0.017 x 0.013 x 0.016)",
+            ),
+            Param(
+                "ra_center / ra_semi_axes",
+                "m",
+                "(-0.017, -0.006, 0.097) / 0.013 x 0.013 x 0.016",
+                "right atrium (catalogue: 0.018 x 0.015 x 0.021)",
+            ),
+            Param("subdivision_levels", "-", "2 (before the booleans)", "Catmull-Clark levels"),
             Param("LAD radius", "m", "0.003 tapering by 1 - 0.6 t", "coronary artery"),
         ),
         sources=(ASE_2015, GRAY, cat("BOOLEAN PER CAVITÀ INTERNE"), cat("PATTERN RICORRENTI")),
@@ -417,7 +425,12 @@ TECHNIQUES: tuple[Technique, ...] = (
             "Check the statistics after each boolean: volume must drop by about the cutter's "
             "volume and the mesh must stay watertight (the MANIFOLD solver silently does nothing "
             "on non-manifold input).",
-            "The catalogue mixes cm (shell table) and m (cavities); here all is metres.",
+            "The catalogue mixes cm (shell table) and m (cavities); here all is metres. Its "
+            "chambers break through a three-ring shell, so build_heart uses a rounded profile "
+            "and chambers within the ASE/EACVI ranges (recipes/heart.py).",
+            "Step by step instead of build_heart: build_shell (the profile table) -> subdivide "
+            "-> add_cavity per chamber -> assign_cavity_material; see technique://profile-loft "
+            "and technique://boolean-cavity.",
         ),
         family="profiles",
     ),
@@ -517,20 +530,26 @@ TECHNIQUES: tuple[Technique, ...] = (
                 {
                     "count": 5,
                     "spacing": 0.033,
-                    "body_radius": 0.022,
-                    "body_height": 0.025,
-                    "lordosis": 0.02,
+                    "radius": 0.022,
+                    "heights": 0.025,
+                    "angles_deg": 8.0,
                     "name": "Lumbar",
                 },
+                "angles_deg: the turn between neighbours (lordosis), propagated (Sez. 7).",
             ),
         ),
         fallback=vertebra_calls(),
         parameters=(
             Param("count", "-", "5 lumbar (L1-L5)", "vertebrae"),
             Param("spacing", "m", "0.033", "centre to centre"),
-            Param("body_radius", "m", "0.022", "vertebral body radius"),
-            Param("body_height", "m", "0.025, tallest mid-column", "vertebral body height"),
-            Param("lordosis", "m", "0.02", "forward bulge of the lumbar curve"),
+            Param("radius", "m", "0.022", "vertebral body radius"),
+            Param("heights", "m", "0.025, tallest mid-column", "vertebral body height(s)"),
+            Param(
+                "angles_deg",
+                "deg per joint",
+                "a few degrees (lordosis ~20 mm bulge over L1-L5)",
+                "turn between neighbouring vertebrae",
+            ),
         ),
         sources=(
             GRAY,
@@ -639,26 +658,36 @@ TECHNIQUES: tuple[Technique, ...] = (
             *kw("crescita", "organico", "pieghe", "corallo", "cervello", "corteccia", "ondulato"),
             *kw("intestino", w=0.5),
         ),
-        tools=("subdivide", "differential_growth"),
+        tools=("differential_growth", "subdivide"),
         example=(
-            Call("subdivide", {"name": "Sheet", "levels": 2}, "Subdivide first (catalogue NOTA)."),
             Call(
                 "differential_growth",
-                {"name": "Sheet", "iterations": 100, "growth_rate": 0.02},
-                "On a jittered, subdivided start mesh.",
+                {
+                    "preset": "disc",
+                    "preset_radius": 0.1,
+                    "iterations": 60,
+                    "growth_rate": 0.02,
+                    "seed": 1,
+                    "name": "Ruffle",
+                },
+                "A jittered disc that ruffles; give target=<mesh> to grow your own surface.",
             ),
         ),
         parameters=(
             Param("growth_rate", "1/iteration", "0.01 .. 0.05", "rest-length growth per step"),
             Param("iterations", "-", "50 .. 200", "growth steps"),
-            Param("boundary_stiffness", "0..1", "0.8", "how much border vertices resist"),
-            Param("target_edge_len", "m", "mean edge length", "ideal edge length"),
+            Param(
+                "boundary_stiffness", "0..1", "0 free .. 1 pinned", "how much the border resists"
+            ),
+            Param("rest_length", "m", "mean edge length", "ideal edge length at the start"),
+            Param("target / preset", "-", "a subdivided mesh, or 'disc' / 'circle'", "what grows"),
         ),
         sources=(cat("CRESCITA DIFFERENZIALE — superfici organiche"), FACTS),
         notes=(
             "A perfectly regular grid has zero growth force (every edge at the mean length): "
             "jitter the start mesh.",
-            "Apply the subdivision before growing, or growth acts on the base mesh.",
+            "Subdivide (apply) before growing a mesh of your own, or growth acts on the coarse "
+            "base mesh: subdivide(target=..., levels=2) first.",
         ),
         family="influences",
     ),
@@ -681,19 +710,30 @@ TECHNIQUES: tuple[Technique, ...] = (
             *kw("camera", "camere", "cavo interno", w=1.5),
             *kw("booleana", "scavare", "endocardio"),
         ),
-        tools=("subdivide", "add_cavity", "assign_cavity_material"),
+        tools=(
+            "add_ellipsoid",
+            "subdivide",
+            "add_cavity",
+            "assign_cavity_material",
+            "cutaway_preview",
+        ),
         example=(
-            Call("subdivide", {"name": "Shell", "levels": 2}, "Subdivide BEFORE the boolean."),
+            Call(
+                "add_ellipsoid",
+                {"center": [0.0, 0.0, 0.065], "semi_axes": [0.045, 0.035, 0.065], "name": "Shell"},
+                "A closed shell to carve (any watertight mesh will do).",
+            ),
+            Call("subdivide", {"target": "Shell", "levels": 1}, "Subdivide BEFORE the boolean."),
             Call(
                 "add_cavity",
-                {
-                    "name": "Shell",
-                    "center": [0.02, 0.0, 0.04],
-                    "semi_axes": [0.025, 0.02, 0.045],
-                    "label": "LV",
-                },
+                {"target": "Shell", "center": [0.0, 0.0, 0.06], "semi_axes": [0.025, 0.02, 0.04]},
+                "An LV-sized ellipsoidal chamber; the verdict says whether it is enclosed.",
             ),
-            Call("assign_cavity_material", {"name": "Shell", "material": "Endocardium"}),
+            Call(
+                "assign_cavity_material",
+                {"target": "Shell", "material": "endocardium", "base_material": "myocardium"},
+            ),
+            Call("cutaway_preview", {"axis": "y", "size": 256}, "Look inside."),
         ),
         parameters=(
             Param("center", "m", "inside the shell", "cavity centre (world space)"),
@@ -886,25 +926,35 @@ TECHNIQUES: tuple[Technique, ...] = (
             Call(
                 "scatter_points",
                 {
+                    "mode": "sphere",
+                    "center": [0.0, 0.0, 0.065],
+                    "radii": [0.045, 0.035, 0.06],
                     "count": 500,
-                    "shape": "ellipsoid",
-                    "size": [0.05, 0.04, 0.065],
                     "seed": 1,
                     "name": "Attractors",
                 },
-                "Attractors in the myocardium volume.",
+                "500 attractors in a heart-sized volume.",
             ),
             Call(
                 "space_colonization",
                 {
-                    "attractors": "Attractors",
-                    "roots": [[0.0, 0.0, 0.12], [0.01, 0.0, 0.12], [-0.01, 0.0, 0.12]],
+                    "attractors_object": "Attractors",
+                    "roots": [
+                        {"position": [0.01, 0.0, 0.13], "direction": [0.0, 0.0, -1.0]},
+                        {"position": [-0.01, 0.0, 0.13], "direction": [0.0, 0.0, -1.0]},
+                        {"position": [0.0, 0.01, 0.13], "direction": [0.0, 0.0, -1.0]},
+                    ],
                     "step": 0.002,
                     "influence_radius": 0.02,
                     "kill_distance": 0.004,
                     "name": "VascularTree",
                 },
-                "Three sprouts (LAD, RCA, LCX).",
+                "Three sprouts (LAD, RCA, LCX); the result is a graph (edges).",
+            ),
+            Call(
+                "sweep_graph",
+                {"graph_object": "VascularTree", "root_radius": 0.0015, "join": False},
+                "Tubes with Murray radii (join=true unions them into one closed mesh).",
             ),
         ),
         parameters=(
@@ -1022,17 +1072,15 @@ TECHNIQUES: tuple[Technique, ...] = (
         example=(
             Call(
                 "scatter_points",
-                {"count": 300, "shape": "box", "size": [1.0, 1.0, 1.0], "seed": 1, "name": "Cloud"},
+                {"mode": "box", "count": 300, "size": [1.0, 1.0, 1.0], "seed": 1, "name": "Cloud"},
             ),
             Call(
                 "connect_points",
-                {"points": "Cloud", "mode": "plexus", "max_distance": 0.15, "name": "Plexus"},
+                {"points_object": "Cloud", "mode": "plexus", "d_max": 0.15, "name": "Plexus"},
             ),
         ),
         parameters=(
-            Param(
-                "max_distance d_max", "m", "1.5-2 x the mean spacing (V/N)^(1/3)", "link threshold"
-            ),
+            Param("d_max", "m", "1.5-2 x the mean spacing (V/N)^(1/3)", "link threshold"),
             Param("max_neighbors", "-", "none, or 4-8", "cap on edges per point"),
         ),
         sources=(
@@ -1074,14 +1122,18 @@ TECHNIQUES: tuple[Technique, ...] = (
             Call(
                 "scatter_points",
                 {
+                    "mode": "box",
                     "count": 400,
-                    "shape": "box",
                     "size": [2.0, 2.0, 0.2],
                     "seed": 3,
                     "name": "Heights",
                 },
             ),
-            Call("connect_points", {"points": "Heights", "mode": "delaunay", "name": "Terrain"}),
+            Call(
+                "connect_points",
+                {"points_object": "Heights", "mode": "delaunay", "name": "Terrain"},
+                "2D Delaunay in the XY plane, heights kept (delaunay_dim=3: tetrahedra edges).",
+            ),
         ),
         parameters=(
             Param(
@@ -1125,9 +1177,19 @@ TECHNIQUES: tuple[Technique, ...] = (
         example=(
             Call(
                 "scatter_points",
-                {"count": 200, "shape": "box", "size": [1.0, 1.0, 1.0], "seed": 2, "name": "Seeds"},
+                {"mode": "box", "count": 60, "size": [1.0, 1.0, 1.0], "seed": 2, "name": "Seeds"},
             ),
-            Call("connect_points", {"points": "Seeds", "mode": "voronoi", "name": "Foam"}),
+            Call(
+                "connect_points",
+                {
+                    "points_object": "Seeds",
+                    "mode": "voronoi",
+                    "delaunay_dim": 3,
+                    "gap": 0.01,
+                    "name": "Foam",
+                },
+                "Closed convex cells clipped to the box, 1 cm apart.",
+            ),
         ),
         parameters=(
             Param("seeds", "-", "50 .. 2000", "cells"),
@@ -1161,9 +1223,14 @@ TECHNIQUES: tuple[Technique, ...] = (
         example=(
             Call(
                 "scatter_points",
-                {"count": 500, "shape": "box", "size": [1.0, 1.0, 0.0], "seed": 4, "name": "Nodes"},
+                {"mode": "box", "count": 500, "size": [1.0, 1.0, 0.0], "seed": 4, "name": "Nodes"},
             ),
-            Call("connect_points", {"points": "Nodes", "mode": "mst", "name": "Veins"}),
+            Call("connect_points", {"points_object": "Nodes", "mode": "mst", "name": "Veins"}),
+            Call(
+                "sweep_graph",
+                {"graph_object": "Veins", "leaf_radius": 0.002, "join": False},
+                "Veins thickening toward the root (Murray).",
+            ),
         ),
         parameters=(Param("points", "-", "100 .. 10000", "nodes to connect"),),
         sources=(
@@ -1207,34 +1274,36 @@ TECHNIQUES: tuple[Technique, ...] = (
         example=(
             Call(
                 "build_coronary_tree",
+                {"name": "CoronaryTree"},
+                "Attractors on the heart surface -> space colonization from the LAD, LCX and RCA "
+                "ostia -> Murray radii -> one swept, joined mesh (heart=<name> grows it on "
+                "yours; default: a heart-sized stand-in).",
+            ),
+            Call(
+                "space_colonization",
                 {
-                    "heart": "Heart",
-                    "root_radius": 0.002,
-                    "murray_exponent": 3.0,
-                    "name": "Coronaries",
+                    "attractor_count": 400,
+                    "attractor_radii": [0.3, 0.3, 0.3],
+                    "roots": [[0.0, 0.0, -0.35]],
+                    "step": 0.03,
+                    "name": "Tree",
                 },
-                "Attractors in the myocardium -> space colonization -> Murray radii -> sweep.",
+                "Any graph (space_colonization, connect_points) ...",
             ),
             Call(
                 "sweep_graph",
-                {
-                    "graph": "VascularTree",
-                    "root_radius": 0.002,
-                    "murray_exponent": 3.0,
-                    "name": "Tree",
-                },
-                "Any graph object (from space_colonization or connect_points) made into tubes.",
-            ),
-        ),
-        fallback=(
-            Call(
-                "build_vessel",
-                {"spine": LAD, "radii": LAD_RADII, "segments": 10, "name": "Coronary_LAD"},
-                "One branch of the tree (LAD) as a single tapered vessel.",
+                {"graph_object": "Tree", "root_radius": 0.02, "murray_exponent": 3.0},
+                "... swept into tubes whose radii follow Murray's law.",
             ),
         ),
         parameters=(
-            Param("root_radius", "m", "0.002 (coronary ostium ~ 2 mm)", "radius at the root"),
+            Param(
+                "lad/lcx/rca_radius",
+                "m",
+                "0.00185 / 0.0017 / 0.00195 (Dodge 1992)",
+                "proximal coronary radii (build_coronary_tree)",
+            ),
+            Param("root_radius", "m", "0.002", "sweep_graph: radius at a tree's root"),
             Param("murray_exponent", "-", "3 vessels; 2-2.5 plants", "r_p^n = sum r_c^n"),
         ),
         sources=(
@@ -1293,11 +1362,13 @@ OPENING_QUESTIONS: tuple[tuple[str, str, tuple[str, ...]], ...] = (
 
 # --- matching ------------------------------------------------------------------------------------
 
-_STOP = frozenset(
+# English and Italian words that carry no technique.
+_STOP_WORDS = (
     "a an the of with along on to for and in into by from that this is it "
-    "di del della dello dei degli delle da dal con su sul sulla un una uno il lo la i gli le e ed "
-    "per in nel nella al alla che".split()
+    "di del della dello dei degli delle da dal con su sul sulla un una uno il lo la i gli le "
+    "e ed per nel nella al alla che"
 )
+_STOP = frozenset(_STOP_WORDS.split())
 
 
 def _stem(word: str) -> str:

@@ -30,6 +30,11 @@ class SceneInfo(BaseModel):
     headless: bool
     bridge_restarts: int = Field(description="times the server had to restart a crashed bridge")
     bridge_pid: int = Field(description="process id of the Blender that serves the bridge")
+    code_execution: bool = Field(
+        False,
+        description="whether execute_blender_code is enabled (BP_ALLOW_CODE=1 or serve "
+        "--allow-code; off by default)",
+    )
 
 
 @tool("scene_info", NoArgs, SceneInfo, read_only=True, idempotent=True)
@@ -45,6 +50,7 @@ def scene_info(env: ToolEnv, args: NoArgs) -> Output:
         headless=ping["background"],
         bridge_restarts=env.bridge.restarts,
         bridge_pid=ping["pid"],
+        code_execution=env.settings.allow_code,
     )
     names = ", ".join(o.name for o in info.objects[:20]) + (" ..." if info.count > 20 else "")
     return Output(info, f"{info.count} object(s) in {info.scene}: {names or 'empty'}")

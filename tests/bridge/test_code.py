@@ -1,0 +1,181 @@
+"""execute_code / execute_blender_code against a real headless Blender: off by default, stdout
+captured, `result` returned (JSON or repr), a failing snippet leaves nothing it created."""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from pathlib import Path
+
+import anyio
+import pytest
+
+from server.bridge_client import BridgeError
+from tests.conftest import require_blender
+
+pytestmark = pytest.mark.blender
+
+HELIX = [[float(i % 2) * 0.1, 0.0, 0.05 * i] for i in range(12)]
+
+
+@pytest.fixture(scope="session")
+def code_bridge(tmp_path_factory: pytest.TempPathFactory) -> Iterator[object]:
+    """A second headless Blender, started the way `serve --allow-code` starts one."""
+    require_blender()
+    from server.bridge import Bridge
+    from server.config import Settings
+
+    out = tmp_path_factory.mktemp("bp_code_out")
+    b = Bridge(
+        Settings(
+            out_dir=out, bridge_host=None, bridge_port=None, bridge_token=None, allow_code=True
+        )
+    )
+    b.start()
+    yield b
+    b.stop()
+
+
+@pytest.fixture
+def code_clean(code_bridge: object) -> object:
+    code_bridge.call("clear_scene")  # type: ignore[attr-defined]
+    return code_bridge
+
+
+def run(bridge: object, code: str) -> dict:
+    res, _ = bridge.call("execute_code", {"code": code})  # type: ignore[attr-defined]
+    return res
+
+
+def test_code_is_refused_by_a_default_bridge_with_how_to_enable(clean) -> None:
+    with pytest.raises(BridgeError) as exc:
+        clean.call("execute_code", {"code": "result = 1"})
+    assert exc.value.etype == "disabled" and exc.value.field == "code"
+    assert "BP_ALLOW_CODE=1" in exc.value.message and "--allow-code" in exc.value.message
+
+
+def test_stdout_is_captured_and_result_returned(code_clean) -> None:
+    res = run(
+        code_clean,
+        "import bpy\nprint('hello'); print('world')\n"
+        "result = {'n': len(bpy.context.scene.objects), 'v': bpy.app.version_string}",
+    )
+    assert res["stdout"] == "hello\nworld\n"
+    assert res["result"]["n"] == 0 and res["result"]["v"].startswith("5.")
+    assert res["result_is_repr"] is False and res["created"] == [] and res["removed"] == []
+
+
+def test_a_non_json_result_comes_back_as_its_repr(code_clean) -> None:
+    res = run(code_clean, "from mathutils import Vector\nresult = Vector((1, 2, 3))")
+    assert res["result_is_repr"] is True
+    assert res["result"].startswith("Vector((1.0, 2.0, 3.0)")
+    nan = run(code_clean, "result = float('nan')")
+    assert nan["result_is_repr"] is True and nan["result"] == "nan"
+
+
+def test_created_objects_are_reported_and_stay(code_clean) -> None:
+    res = run(
+        code_clean,
+        "import bpy\nme = bpy.data.meshes.new('M')\nob = bpy.data.objects.new('FromCode', me)\n"
+        "bpy.context.scene.collection.objects.link(ob)\nresult = ob.name",
+    )
+    assert res["created"] == ["FromCode"] and res["result"] == "FromCode"
+    info, _ = code_clean.call("object_info", {"name": "FromCode"})
+    assert info["recipe"] is None  # code-made objects carry no recipe
+
+
+def test_a_failing_snippet_removes_every_datablock_it_created(code_clean) -> None:
+    code_clean.call("build_vessel", {"spine": HELIX, "name": "Keep"})
+    count = "import bpy\nresult = [len(bpy.data.objects), len(bpy.data.meshes), len(bpy.data.materials)]"
+    before = run(code_clean, count)["result"]
+    with pytest.raises(BridgeError) as exc:
+        run(
+            code_clean,
+            "import bpy\nprint('made it this far')\n"
+            "me = bpy.data.meshes.new('Tmp')\nob = bpy.data.objects.new('Tmp', me)\n"
+            "bpy.context.scene.collection.objects.link(ob)\nbpy.data.materials.new('TmpMat')\n"
+            "def f():\n    raise ValueError('boom')\nf()\n",
+        )
+    e = exc.value
+    assert e.etype == "code_error" and e.field == "code"
+    assert "ValueError: boom" in e.message and "line 9" in e.message and "line 8, in f" in e.message
+    assert "made it this far" in e.message
+    assert run(code_clean, count)["result"] == before
+    names = [o["name"] for o in code_clean.call("scene_info")[0]["objects"]]
+    assert names == ["Keep"]
+
+
+def test_syntax_errors_and_sys_exit_are_errors_not_crashes(code_clean) -> None:
+    with pytest.raises(BridgeError) as exc:
+        run(code_clean, "def (:\n")
+    assert exc.value.etype == "invalid_input" and "line 1" in exc.value.message
+    with pytest.raises(BridgeError) as exc:
+        run(code_clean, "import sys\nsys.exit(3)")
+    assert exc.value.etype == "code_error" and "SystemExit" in exc.value.message
+    assert run(code_clean, "result = 'still here'")["result"] == "still here"
+
+
+def test_an_oversized_result_is_refused(code_clean) -> None:
+    with pytest.raises(BridgeError) as exc:
+        run(code_clean, "result = 'x' * 400000")
+    assert exc.value.etype == "limit_exceeded" and exc.value.field == "result"
+
+
+# --- through MCP ---------------------------------------------------------------------------
+
+
+class SharedBridge:
+    """A session bridge lent to an MCP server: the server's lifespan must not stop it."""
+
+    def __init__(self, bridge: object) -> None:
+        self._bridge = bridge
+
+    def __getattr__(self, name: str) -> object:
+        return getattr(self._bridge, name)
+
+    def stop(self) -> None:
+        pass
+
+
+def server_for(bridge: object, out_dir: Path, allow_code: bool):
+    from server.app import create_server
+    from server.config import Settings
+
+    settings = Settings(
+        out_dir=out_dir,
+        bridge_host=None,
+        bridge_port=None,
+        bridge_token=None,
+        allow_code=allow_code,
+    )
+    return create_server(settings, bridge=SharedBridge(bridge))  # type: ignore[arg-type]
+
+
+def test_the_tool_exists_only_when_enabled_and_scene_info_says_so(
+    clean, code_clean, tmp_path
+) -> None:
+    from mcp import Client
+
+    async def flow() -> None:
+        async with Client(server_for(clean, tmp_path, allow_code=False)) as c:
+            names = {t.name for t in (await c.list_tools()).tools}
+            assert "execute_blender_code" not in names
+            info = await c.call_tool("scene_info", {})
+            assert info.structured_content["code_execution"] is False
+        async with Client(server_for(code_clean, tmp_path, allow_code=True)) as c:
+            tools = {t.name: t for t in (await c.list_tools()).tools}
+            tool = tools["execute_blender_code"]
+            assert tool.annotations.destructive_hint is True
+            assert tool.annotations.read_only_hint is False
+            info = await c.call_tool("scene_info", {})
+            assert info.structured_content["code_execution"] is True
+            r = await c.call_tool(
+                "execute_blender_code", {"code": "print('hi')\nresult = [1, 2.5, 'x']"}
+            )
+            assert not r.is_error, r.content
+            assert r.structured_content["result"] == [1, 2.5, "x"]
+            assert r.structured_content["stdout"] == "hi\n"
+            bad = await c.call_tool("execute_blender_code", {"code": "1/0"})
+            assert bad.is_error and "ZeroDivisionError" in bad.content[0].text
+            assert bad.structured_content["error"]["field"] == "code"
+
+    anyio.run(flow)
