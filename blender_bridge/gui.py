@@ -332,15 +332,7 @@ class TimerHost:
 
     # -- buffered writes -------------------------------------------------------------------
     def _queue(self, conn: _Conn, header: dict[str, Any], attachments: dict[str, Any]) -> None:
-        try:
-            parts = protocol.encode(header, attachments)
-        except protocol.ProtocolError as exc:  # e.g. an attachment dtype the wire refuses
-            log.error("reply to %s could not be encoded: %s", header.get("op"), exc)
-            parts = protocol.encode(
-                protocol.error_header(
-                    header.get("id"), protocol.INTERNAL, f"reply could not be encoded: {exc}"
-                )
-            )
+        parts = protocol.encode_reply(header, attachments)
         conn.out.extend(memoryview(p).cast("B") for p in parts)
         if conn.out_since is None:
             conn.out_since = time.monotonic()

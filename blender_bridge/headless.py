@@ -112,7 +112,8 @@ class HeadlessHost:
                     self.jobs.put(job)
                     job.done.wait()
                     assert job.reply is not None
-                    protocol.send(conn, *job.reply)
+                    for part in protocol.encode_reply(*job.reply):
+                        conn.sendall(part)
         except protocol.ConnectionClosed:
             pass
         except protocol.ProtocolError as exc:

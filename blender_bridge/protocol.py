@@ -91,6 +91,17 @@ def encode(header: dict[str, Any], attachments: dict[str, Any] | None = None) ->
     return [PREFIX.pack(MAGIC, len(head), offset), head, *parts]
 
 
+def encode_reply(header: dict[str, Any], attachments: dict[str, Any] | None = None) -> list[bytes]:
+    """Encode a reply; one that cannot be encoded (a dtype the wire refuses, NaN in the JSON)
+    becomes an internal-error reply with the same id, so the connection survives."""
+    try:
+        return encode(header, attachments)
+    except (ProtocolError, ValueError, TypeError) as exc:
+        return encode(
+            error_header(header.get("id"), INTERNAL, f"the reply could not be encoded: {exc}")
+        )
+
+
 def send(
     sock: socket.socket, header: dict[str, Any], attachments: dict[str, Any] | None = None
 ) -> None:
@@ -131,7 +142,9 @@ def recv(
             sock.settimeout(previous)
 
 
-def check_prefix(prefix: bytes | bytearray, max_payload: int = MAX_PAYLOAD_BYTES) -> tuple[int, int]:
+def check_prefix(
+    prefix: bytes | bytearray, max_payload: int = MAX_PAYLOAD_BYTES
+) -> tuple[int, int]:
     """(header length, payload length) of a frame prefix, checked against the limits before
     anything is allocated; ProtocolError otherwise. Shared by every reader (blocking and
     non-blocking hosts)."""

@@ -43,6 +43,12 @@ def main(argv: list[str] | None = None) -> int:
     http.add_arguments(serve)
     demo = sub.add_parser("demo", help="build, measure, render and export a showcase scene")
     demo.add_argument("--out-dir", help="output directory (default ./out)")
+    demo.add_argument(
+        "--scene",
+        action="append",
+        choices=["vessels", "kinematic", "heart", "foam"],
+        help="only these scenes (repeatable; default: all)",
+    )
     args = p.parse_args(argv)
     if args.command == "serve" and args.transport == "stdio" and http.http_only_given(args):
         serve.error(f"{', '.join(http.http_only_given(args))} need --transport http")
@@ -65,7 +71,7 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     from .demo import run_demo
 
-    return run_demo(settings)
+    return run_demo(settings, args.scene)
 
 
 if __name__ == "__main__":

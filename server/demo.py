@@ -43,44 +43,87 @@ def showcase_calls() -> list[tuple[str, dict[str, Any]]]:
     ]
 
 
+def scenes() -> list[tuple[str, list[tuple[str, dict[str, Any]]]]]:
+    """Every showcase scene: the tubes above, then each tool family's own demo calls."""
+    from .tools import graph, heart, kinematic
+
+    return [
+        ("vessels", showcase_calls()),
+        ("kinematic", kinematic.demo_calls()),
+        ("heart", heart.demo_calls() + graph.demo_calls_on_heart()),
+        ("foam", graph.demo_calls_foam()),
+    ]
+
+
 def _table(rows: list[dict[str, Any]]) -> str:
-    head = f"{'object':<12} {'verts':>7} {'faces':>7} {'watertight':>10} {'volume m^3':>12} {'area m^2':>10} {'boundary':>8} {'non-mf':>6}"
+    head = (
+        f"{'object':<16} {'verts':>8} {'faces':>8} {'watertight':>10} {'volume m^3':>12} "
+        f"{'area m^2':>10} {'boundary':>8} {'non-mf':>6} {'shells':>6}"
+    )
     lines = [head, "-" * len(head)]
     for r in rows:
         s = r["stats"]
         vol = f"{s['volume']:.6f}" if s["volume"] is not None else "-"
         lines.append(
-            f"{r['name']:<12} {s['vertices']:>7} {s['faces']:>7} {s['watertight']!s:>10} {vol:>12} "
-            f"{s['area']:>10.4f} {s['boundary_edges']:>8} {s['non_manifold_edges']:>6}"
+            f"{r['name'][:16]:<16} {s['vertices']:>8} {s['faces']:>8} {s['watertight']!s:>10} "
+            f"{vol:>12} {s['area']:>10.4f} {s['boundary_edges']:>8} {s['non_manifold_edges']:>6} "
+            f"{s['closed_shells']:>6}"
         )
     return "\n".join(lines)
 
 
-async def _run(settings: Settings) -> int:
+def _is_object(value: Any) -> bool:
+    return isinstance(value, dict) and "name" in value and isinstance(value.get("stats"), dict)
+
+
+def _objects_with_stats(content: Any) -> list[dict[str, Any]]:
+    """Every {name, stats} record in a tool result, at the top level or one level down."""
+    if not isinstance(content, dict):
+        return []
+    found = [content] if _is_object(content) else []
+    for value in content.values():
+        items = value if isinstance(value, list) else [value]
+        found += [v for v in items if _is_object(v)]
+    return found
+
+
+async def _run(settings: Settings, only: list[str] | None = None) -> int:
     server = create_server(settings)
     async with Client(server) as client:
-        await client.call_tool("clear_scene", {})
-        rows = []
-        for name, args in showcase_calls():
-            res = await client.call_tool(name, args)
-            if res.is_error:
-                print(f"{name} failed: {res.content[0].text}")
-                return 1
-            rows.append(res.structured_content)
-        print(_table(rows))
-        prev = await client.call_tool(
-            "render_preview", {"view": "sheet", "size": 1024, "save_path": "demo_preview.png"}
-        )
-        print(prev.content[0].text, "->", prev.structured_content["saved_path"])
-        for fmt in ("glb", "blend"):
-            res = await client.call_tool("export_scene", {"format": fmt, "path": f"demo.{fmt}"})
-            if res.is_error:
-                print(f"export {fmt} failed: {res.content[0].text}")
-                return 1
-            print(res.content[0].text)
-    print(f"outputs in {settings.out_dir}")
+        for scene, calls in scenes():
+            if only and scene not in only:
+                continue
+            print(f"\n== {scene} ==")
+            await client.call_tool("clear_scene", {})
+            rows: list[dict[str, Any]] = []
+            for name, args in calls:
+                if name == "clear_scene":
+                    continue
+                res = await client.call_tool(name, args)
+                if res.is_error:
+                    print(f"{name} failed: {res.content[0].text}")
+                    return 1
+                if name in ("render_preview", "cutaway_preview"):
+                    print(res.content[0].text)
+                    continue
+                rows.extend(_objects_with_stats(res.structured_content))
+            if rows:
+                print(_table(rows))
+            prev = await client.call_tool(
+                "render_preview", {"view": "sheet", "size": 1024, "save_path": f"demo_{scene}.png"}
+            )
+            print(prev.content[0].text, "->", prev.structured_content["saved_path"])
+            for fmt in ("glb", "blend"):
+                res = await client.call_tool(
+                    "export_scene", {"format": fmt, "path": f"demo_{scene}.{fmt}"}
+                )
+                if res.is_error:
+                    print(f"export {fmt} failed: {res.content[0].text}")
+                    return 1
+                print(res.content[0].text)
+    print(f"\noutputs in {settings.out_dir}")
     return 0
 
 
-def run_demo(settings: Settings) -> int:
-    return asyncio.run(_run(settings))
+def run_demo(settings: Settings, only: list[str] | None = None) -> int:
+    return asyncio.run(_run(settings, only))

@@ -189,11 +189,28 @@ def _signature(model: type[BaseModel]) -> inspect.Signature:
     return inspect.Signature(params, return_annotation=Annotated[CallToolResult, None])
 
 
+def _raw_arguments(ctx: Context | None) -> dict[str, Any]:
+    """The call's arguments as the client sent them (before the SDK's own filtering)."""
+    params = getattr(ctx, "_input_params", None) if ctx is not None else None
+    raw = getattr(params, "arguments", None)
+    return raw if isinstance(raw, dict) else {}
+
+
 def make_function(spec: ToolSpec, bridge: Bridge, settings: Settings) -> Callable[..., Any]:
     """The async function MCP registers for a spec: validate, run in a thread, shape output."""
 
     async def fn(**kwargs: Any) -> CallToolResult:
         ctx = kwargs.pop("ctx", None)
+        unknown = sorted(set(_raw_arguments(ctx)) - set(spec.args.model_fields))
+        if unknown:
+            # The SDK drops arguments its schema does not know before we see them; a typo
+            # would then silently run with the default. Say so instead.
+            known = ", ".join(spec.args.model_fields)
+            return error_result(
+                "invalid_input",
+                f"unknown argument(s) {', '.join(unknown)}; this tool takes: {known}",
+                unknown[0],
+            )
         try:
             args = spec.args(**kwargs)
         except ValidationError as exc:

@@ -305,7 +305,9 @@ class CutawayArgs(BaseModel):
         "both", description="The view facing the cut, a three-quarter view, or both side by side."
     )
     size: int = Field(512, ge=64, le=1024, description="Image height (and width per view), px.")
-    engine: Literal["workbench", "cycles"] = "workbench"
+    engine: Literal["workbench", "cycles"] = Field(
+        "workbench", description="Workbench (fast) or Cycles CPU (realistic, slower)."
+    )
     samples: int = Field(16, ge=1, le=256, description="Cycles samples per pixel.")
     save_path: str | None = Field(
         None, description="Also write the PNG here, relative to the output directory."

@@ -137,8 +137,10 @@ class DifferentialGrowthArgs(BaseModel):
         le=20000,
         description="Disc: rings (6 i points on ring i, <= 200); circle: points.",
     )
-    mode: Literal["surface", "curve"] = "surface"
-    iterations: int = Field(50, ge=0, le=10000)
+    mode: Literal["surface", "curve"] = Field(
+        "surface", description="Grow a surface (triangle mesh) or a closed curve."
+    )
+    iterations: int = Field(50, ge=0, le=10000, description="Growth iterations to run at most.")
     growth_rate: float = Field(
         0.02, ge=0, le=1, description="Rest-length growth per iteration (catalogue 0.01-0.05)."
     )
@@ -187,7 +189,7 @@ class DifferentialGrowthArgs(BaseModel):
         description="Swap the grown mesh into the target (default: a new object; the target "
         "stays as it was).",
     )
-    smooth: bool = True
+    smooth: bool = Field(True, description="Smooth shading of the result.")
     name: ObjectName = "Growth"
 
     @model_validator(mode="after")

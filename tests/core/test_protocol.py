@@ -100,3 +100,11 @@ def test_non_json_header_is_refused() -> None:
 def test_prefix_layout_is_stable() -> None:
     assert protocol.PREFIX.size == 16
     assert protocol.PREFIX.pack(protocol.MAGIC, 1, 2) == b"BPR1" + struct.pack("!IQ", 1, 2)
+
+
+def test_a_reply_that_cannot_be_encoded_becomes_an_error_reply() -> None:
+    import json
+
+    parts = protocol.encode_reply({"id": 3, "ok": True, "result": {"x": float("nan")}})
+    head = json.loads(parts[1])
+    assert head["id"] == 3 and head["ok"] is False and head["error"]["type"] == "internal_error"

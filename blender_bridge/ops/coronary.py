@@ -1,0 +1,500 @@
+"""build_coronary_tree: a coronary arterial tree on a heart, as one watertight mesh (metres).
+
+The catalogue's hybrid workflow (Sez. 13, "the graph thinks, kinematics builds"), one stage
+after the other, each checked:
+
+1. Surface. The heart's OUTER surface: of the named mesh (e.g. build_heart's, whose inner
+   cavity walls are separate closed shells), the closed component of largest enclosed volume;
+   without a heart, an ellipsoid stand-in 0.13 m tall with semi-axes 43 x 31 x 65 mm (the
+   build_heart shell's widest section 86 x 62 mm and height, Gray's Anatomy 42nd ed.: heart
+   ~12 cm base to apex, 8-9 cm across, ~6 cm deep), added to the scene and named in the result.
+   Frame (build_heart's): z from the apex (bottom of the bounding box) to the base, left heart
+   on +x, front (anterior) on +y; the axis is the bounding box's vertical centre line.
+2. Attractors: area-uniform points on that surface below ``attractor_max_height`` (the
+   ventricles, below the AV groove), pushed ``surface_offset`` outward along the face normal.
+3. Trunks (kinematics): the main arteries as smooth paths through anatomical waypoints given
+   as (azimuth, height fraction) in the heart frame (TRUNKS), each waypoint found by casting a
+   ray from the axis to the surface; the path is a spline through them, resampled at the
+   growth step and projected onto the offset surface. Left main from the left ostium to its
+   bifurcation (length lm_length); LAD down the anterior interventricular groove to the apex;
+   LCX along the left atrioventricular groove; RCA along the right AV groove to the crux,
+   then down the posterior interventricular groove (posterior descending: a right-dominant
+   heart, the common case).
+4. Graph: space colonization (Runions et al. 2007, recipes.colonize) with trunk nodes every
+   ``sprout_spacing`` as the roots (trunk_steps 0: roots only grow toward attractors), after
+   removing the attractors the trunks already reach (within the kill distance), so side
+   branches sprout from the trunks toward the tissue farther away; afterwards the trunk links
+   are restored, every grown node is projected onto the offset surface (the vessels lie on
+   the epicardium; the result reports how far) and terminal twigs shorter than
+   ``min_twig_length`` are pruned.
+5. Radii: Murray's law (recipes.murray) from the leaves up in three trees (LAD, LCX, RCA)
+   scaled to their proximal radii; the left main gets (r_LAD^n + r_LCX^n)^(1/n), so the law
+   holds at every fork including the LM bifurcation. Proximal lumen diameters (Dodge JT Jr,
+   Brown BG, Bolson EL, Dodge HT, "Lumen diameter of normal human coronary arteries",
+   Circulation 86(1):232-246, 1992): LM 4.5 +/- 0.5 mm, proximal LAD 3.7 +/- 0.4 mm, proximal
+   LCX 3.4 +/- 0.5 mm and proximal RCA 3.9 +/- 0.6 mm in right-dominant hearts. With n = 3,
+   LAD 3.7 and LCX 3.4 mm give an LM of 4.48 mm: Murray's law reproduces the measured LM.
+6. Sweep and union (ops.graph.thick_graph): tubes along rotation-minimizing frames, junction
+   spheres, one batched MANIFOLD union, checked closed manifold; the left tree (LM) and the
+   right tree (RCA) are two closed shells of the one object unless their branches touch.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import bpy
+import numpy as np
+from mathutils import Vector
+from scipy.interpolate import make_interp_spline
+from scipy.spatial import cKDTree
+
+from recipes import checks, scatter
+from recipes.colonize import space_colonization
+from recipes.ellipsoid import ellipsoid
+from recipes.errors import InvalidInput
+from recipes.mesh import MeshArrays
+from recipes.murray import murray_radii, murray_residual
+from recipes.skeleton import tree_branches
+
+from .. import protocol
+from ..dispatch import OpError, Request, operation
+from ..meshes import create_object, mesh_object, read_mesh, write_point_attribute
+from ..scene import new_name, object_report
+from .cavity import component_volumes, face_components
+from .graph import (
+    PARENT_ATTR,
+    SOLVERS,
+    _choice,
+    _flag,
+    mesh_of,
+    nearest_on_surface,
+    surface_tree,
+    thick_graph,
+)
+from .vessel import max_vertices
+
+SOURCES = [
+    "Dodge JT Jr, Brown BG, Bolson EL, Dodge HT. Lumen diameter of normal human coronary "
+    "arteries. Circulation 86(1):232-246, 1992 (LM 4.5, proximal LAD 3.7, LCX 3.4 and RCA "
+    "3.9 mm in right-dominant hearts)",
+    "Murray CD. The physiological principle of minimum work: I. The vascular system and the "
+    "cost of blood volume. PNAS 12(3):207-214, 1926 (r_parent^3 = sum r_child^3)",
+    "Runions A, Lane B, Prusinkiewicz P. Modeling trees with a space colonization algorithm. "
+    "Eurographics Workshop on Natural Phenomena, 2007",
+    "Wang W, Juttler B, Zheng D, Liu Y. Computation of rotation minimizing frames. ACM TOG "
+    "27(1), 2008 (tube frames)",
+    "Gray's Anatomy, 42nd ed.: heart ~12 cm base to apex, 8-9 cm across, ~6 cm deep (stand-in)",
+]
+#: Stand-in heart: the build_heart shell's widest section and height (m), apex at z = 0.
+STAND_IN_SEMI_AXES = (0.043, 0.031, 0.065)
+STAND_IN_CENTER = (0.0, 0.0, 0.065)
+STAND_IN_NAME = "HeartStandIn"
+
+#: Trunk waypoints: (azimuth deg from +x toward +y (anterior), height fraction from the apex).
+#: Left main: left ostium to the bifurcation; LAD: anterior interventricular groove (the septum
+#: lies between the LV on +x and the RV on -x) to the apex; LCX: left AV groove to the obtuse
+#: margin; RCA: right AV groove to the crux, then the posterior interventricular groove.
+LM_OSTIUM = (78.0, 0.78)
+LM_TOWARD = (55.0, 0.66)
+TRUNKS: dict[str, tuple[tuple[float, float], ...]] = {
+    "LAD": ((96.0, 0.55), (99.0, 0.35), (97.0, 0.16), (90.0, 0.05)),
+    "LCX": ((30.0, 0.63), (0.0, 0.62), (-30.0, 0.61), (-60.0, 0.60)),
+    "RCA": (
+        (112.0, 0.78),
+        (135.0, 0.67),
+        (180.0, 0.64),
+        (225.0, 0.63),
+        (258.0, 0.61),
+        (262.0, 0.45),
+        (263.0, 0.28),
+    ),
+}
+REFERENCE = {
+    "LAD": "Dodge 1992: proximal LAD 3.7 +/- 0.4 mm",
+    "LCX": "Dodge 1992: proximal LCX 3.4 +/- 0.5 mm (right-dominant)",
+    "RCA": "Dodge 1992: proximal RCA 3.9 +/- 0.6 mm (right-dominant)",
+}
+LM_REFERENCE_RADIUS = 0.00225  # Dodge 1992: LM 4.5 mm diameter
+
+
+def outer_shell(mesh: MeshArrays, field: str) -> MeshArrays:
+    """The face component of largest enclosed |volume| (a heart's outer surface, not its
+    cavity walls), oriented outward."""
+    comp, n = face_components(mesh)
+    vol = component_volumes(mesh, comp, n)
+    best = int(np.argmax(np.abs(vol)))
+    if abs(vol[best]) <= 0:
+        raise InvalidInput(field, "encloses no volume: the heart must be a closed surface")
+    keep = comp == best
+    sizes = mesh.face_sizes[keep]
+    starts = mesh.face_starts[keep]
+    corners = np.concatenate(
+        [mesh.corner_verts[s : s + k] for s, k in zip(starts.tolist(), sizes.tolist())]
+    )
+    used, cv = np.unique(corners, return_inverse=True)
+    cv = cv.ravel()
+    if vol[best] < 0:  # inward-wound: reverse every face
+        parts, off = [], 0
+        for k in sizes.tolist():
+            parts.append(cv[off : off + k][::-1])
+            off += k
+        cv = np.concatenate(parts)
+    return MeshArrays(
+        vertices=mesh.vertices[used],
+        corner_verts=cv,
+        face_starts=np.cumsum(sizes) - sizes,
+        face_sizes=sizes,
+    )
+
+
+class Surface:
+    """Nearest points, rays and the heart frame over the outer shell."""
+
+    def __init__(self, mesh: MeshArrays, offset: float) -> None:
+        self.mesh = mesh
+        self.tree = surface_tree(mesh)
+        v = mesh.vertices.astype(np.float64)
+        self.lo, self.hi = v.min(axis=0), v.max(axis=0)
+        self.height = float(self.hi[2] - self.lo[2])
+        self.axis = 0.5 * (self.lo[:2] + self.hi[:2])
+        self.offset = offset
+
+    def z(self, h: float) -> float:
+        return float(self.lo[2] + h * self.height)
+
+    def project(self, pts: np.ndarray) -> np.ndarray:
+        """Points moved to the surface, then offset outward along its normal."""
+        q, n = nearest_on_surface(self.tree, np.asarray(pts, np.float64))
+        return q + self.offset * n
+
+    def distance(self, pts: np.ndarray) -> np.ndarray:
+        q, _ = nearest_on_surface(self.tree, pts)
+        return np.linalg.norm(pts - q, axis=1)
+
+    def waypoint(self, azimuth_deg: float, h: float, field: str) -> np.ndarray:
+        """The surface point seen from the axis at height fraction h in direction azimuth."""
+        a = math.radians(azimuth_deg)
+        origin = Vector((float(self.axis[0]), float(self.axis[1]), self.z(h)))
+        d = Vector((math.cos(a), math.sin(a), 0.0))
+        hit = self.tree.ray_cast(origin, d)
+        if hit[0] is None:
+            raise InvalidInput(
+                field,
+                f"no surface found from the axis at {h:.0%} of the height toward azimuth "
+                f"{azimuth_deg:g} deg: is the heart upright (apex down, base up)?",
+            )
+        return np.array(hit[0])
+
+
+def trunk_path(
+    surf: Surface, waypoints: list[np.ndarray], step: float, start: np.ndarray | None = None
+) -> np.ndarray:
+    """A smooth surface path through waypoints: spline (chord length), resampled every step,
+    projected onto the offset surface, resampled and projected once more."""
+    pts = np.array(([start] if start is not None else []) + waypoints)
+    keep = np.r_[True, np.linalg.norm(np.diff(pts, axis=0), axis=1) > 1e-9]
+    pts = pts[keep]
+    s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(pts, axis=0), axis=1))])
+    spl = make_interp_spline(s, pts, k=min(3, len(pts) - 1))
+    dense = surf.project(spl(np.linspace(0.0, s[-1], max(8, int(4 * s[-1] / step)))))
+    for _ in range(2):
+        arc = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(dense, axis=0), axis=1))])
+        count = max(2, round(arc[-1] / step) + 1)
+        t = np.linspace(0.0, arc[-1], count)
+        dense = surf.project(np.stack([np.interp(t, arc, dense[:, c]) for c in range(3)], 1))
+    return dense
+
+
+def attractors_on(surf: Surface, count: int, seed: int, max_h: float) -> np.ndarray:
+    """count area-uniform points of the surface below height fraction max_h, offset out."""
+    mesh = surf.mesh
+    tris, face = scatter.fan_triangles(mesh)
+    v = mesh.vertices.astype(np.float64)
+    a, b, c = v[tris[:, 0]], v[tris[:, 1]], v[tris[:, 2]]
+    cross = np.cross(b - a, c - a)
+    normal = cross / np.maximum(np.linalg.norm(cross, axis=1, keepdims=True), 1e-300)
+    z_max = surf.z(max_h)
+    out: list[np.ndarray] = []
+    got, k, tries = 0, max(64, 2 * count), 0
+    while got < count and tries < 8:
+        pts, fidx = scatter.on_surface(mesh, k, seed + tries, return_faces=True)
+        # The face's first fan triangle gives its normal (exact for planar faces; a
+        # millimetre offset needs no more).
+        first = np.searchsorted(face, fidx)
+        below = pts[:, 2] < z_max
+        out.append(pts[below] + surf.offset * normal[first[below]])
+        got += int(below.sum())
+        tries += 1
+    pts = np.concatenate(out)[:count]
+    if len(pts) < 10:
+        raise InvalidInput(
+            "attractor_max_height", f"leaves {len(pts)} attractors on the surface; raise it"
+        )
+    return pts
+
+
+def prune_twigs(nodes: np.ndarray, parent: np.ndarray, n_fixed: int, min_len: float) -> np.ndarray:
+    """Mask of the nodes kept when every terminal branch (a chain from a fork or a trunk node
+    to a leaf) shorter than min_len is cut off; the first n_fixed nodes (trunks) stay."""
+    keep = np.ones(len(nodes), bool)
+    if min_len <= 0 or len(nodes) == n_fixed:
+        return keep
+    kids = np.bincount(parent[parent >= 0], minlength=len(nodes))
+    for br in tree_branches(nodes, parent):
+        c = br.nodes
+        if len(c) < 2 or kids[c[-1]] != 0 or (c[1:] < n_fixed).any():
+            continue
+        if br.length < min_len:
+            keep[c[1:]] = False
+    return keep
+
+
+def compact(
+    nodes: np.ndarray, parent: np.ndarray, keep: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """The kept nodes and their parent links renumbered (a kept node's parent is kept)."""
+    new = np.cumsum(keep) - 1
+    p = parent[keep]
+    return nodes[keep], np.where(p >= 0, new[np.maximum(p, 0)], -1)
+
+
+def _stand_in(req: Request) -> bpy.types.Object:
+    """The ellipsoid stand-in heart, with a recipe add_ellipsoid can rebuild."""
+    return create_object(
+        STAND_IN_NAME,
+        ellipsoid(STAND_IN_CENTER, STAND_IN_SEMI_AXES, None, 4),
+        recipe={
+            "tool": "add_ellipsoid",
+            "args": {
+                "center": list(STAND_IN_CENTER),
+                "semi_axes": list(STAND_IN_SEMI_AXES),
+                "subdivisions": 4,
+                "smooth": True,
+                "name": STAND_IN_NAME,
+            },
+            "version": req.settings.version,
+        },
+        smooth=True,
+    )
+
+
+@operation("build_coronary_tree", mutating=True)
+def build_coronary_tree(req: Request) -> dict[str, Any]:
+    """Attractors on the heart -> trunks -> space colonization -> Murray radii -> sweep ->
+    one watertight mesh (module notes)."""
+    a = req.args
+    cap = max_vertices(req)
+
+    def num(key: str, default: float, lo: float, hi: float | None = None, open_lo=True) -> float:
+        v = a.get(key)
+        return checks.number(default if v is None else v, key, lo, hi, lo_open=open_lo)
+
+    def integer(key: str, default: int, lo: int, hi: int) -> int:
+        v = a.get(key)
+        return checks.integer(default if v is None else v, key, lo, hi)
+
+    n_att = integer("attractor_count", 1200, 10, 100_000)
+    seed = integer("attractor_seed", 0, 0, 2**63 - 1)
+    max_h = num("attractor_max_height", 0.66, 0.0, 1.0)
+    offset = num("surface_offset", 0.0015, 0.0, 0.02, open_lo=False)
+    step = num("step", 0.002, 0.0, 0.02)
+    di = num("influence_radius", 0.012, 0.0)
+    dk = num("kill_distance", 0.004, 0.0)
+    if dk >= di:
+        raise InvalidInput("kill_distance", f"must be < influence_radius ({di:g}), got {dk:g}")
+    iters = integer("max_iterations", 250, 1, 5000)
+    lm_len = num("lm_length", 0.010, 0.0, 0.04)
+    sprout = num("sprout_spacing", 0.006, 0.0, 0.05)
+    twig = num("min_twig_length", 0.005, 0.0, 0.05, open_lo=False)
+    defaults = {"LAD": 0.00185, "LCX": 0.0017, "RCA": 0.00195}
+    radius = {k: num(f"{k.lower()}_radius", d, 0.0, 0.01) for k, d in defaults.items()}
+    exponent = num("murray_exponent", 3.0, 1.0, 4.0, open_lo=False)
+    segments = integer("segments", 10, 3, 48)
+    smooth_it = integer("smooth_iterations", 1, 0, 4)
+    junctions = _flag(a, "junction_spheres", True)
+    keep_graph = _flag(a, "keep_graph", False)
+    solver = _choice(a, "solver", SOLVERS, "MANIFOLD")
+    name = new_name(a.get("name"), "CoronaryTree")
+
+    # 1. The surface.
+    recipe = req.recipe()
+    stand_in = a.get("heart") is None
+    if stand_in:
+        heart_obj = _stand_in(req)
+        shell = read_mesh(heart_obj)
+        # A rebuild (edit_object) grows on this stand-in instead of adding another one.
+        recipe = {**recipe, "args": {**recipe["args"], "heart": heart_obj.name}}
+        heart_desc = (
+            f"an ellipsoid stand-in {heart_obj.name!r} (no heart given): semi-axes "
+            f"{[round(x * 1e3) for x in STAND_IN_SEMI_AXES]} mm, 0.13 m tall"
+        )
+    else:
+        heart_obj = mesh_of(a["heart"], "heart", need_faces=True)
+        shell = outer_shell(read_mesh(heart_obj), "heart")
+        heart_desc = f"the outer surface of {heart_obj.name!r}"
+    surf = Surface(shell, offset)
+    if not 0.03 <= surf.height <= 0.5:
+        raise InvalidInput(
+            "heart", f"is {surf.height:.3g} m tall; a heart in metres is ~0.1-0.15 m (0.03..0.5)"
+        )
+
+    # 2. Attractors; 3. trunks (the LCX starts one step after the bifurcation).
+    att = attractors_on(surf, n_att, seed, max_h)
+    lm_guess = trunk_path(
+        surf, [surf.waypoint(*LM_TOWARD, "heart")], step, surf.waypoint(*LM_OSTIUM, "heart")
+    )
+    arc = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(lm_guess, axis=0), axis=1))])
+    lm = lm_guess[: max(2, int(np.searchsorted(arc, lm_len)) + 1)]
+    bif = lm[-1]
+
+    def path(key: str, start: np.ndarray | None) -> np.ndarray:
+        return trunk_path(surf, [surf.waypoint(az, h, "heart") for az, h in TRUNKS[key]], step,
+                          start)  # fmt: skip
+
+    trunks = {"LAD": path("LAD", bif), "LCX": path("LCX", bif)[1:], "RCA": path("RCA", None)}
+    order = ("LAD", "LCX", "RCA")
+    roots = np.concatenate([trunks[k] for k in order])
+    first = np.cumsum([0] + [len(trunks[k]) for k in order])
+    n_trunk = int(first[-1])
+
+    # 4. Side branches sprout from trunk nodes every sprout_spacing; attractors the trunks
+    # already reach (within the kill distance) are gone; trunk links restored afterwards,
+    # grown nodes projected onto the epicardium, twigs shorter than min_twig_length pruned.
+    every = max(1, round(sprout / step))
+    sprouts = np.concatenate([np.arange(first[i], first[i + 1])[::every] for i in range(3)])
+    near, _ = cKDTree(roots).query(att, distance_upper_bound=dk)
+    att_left = att[~np.isfinite(near)]
+    if len(att_left) == 0:
+        raise InvalidInput("kill_distance", "removes every attractor next to the trunks")
+    res = space_colonization(
+        att_left, roots[sprouts], directions=(0.0, 0.0, -1.0), step=step,
+        influence_radius=di, kill_distance=dk, max_iterations=iters, max_nodes=cap,
+        trunk_steps=0,
+    )  # fmt: skip
+    n_s = len(sprouts)
+    to_full = np.concatenate([sprouts, n_trunk + np.arange(len(res.nodes) - n_s)])
+    nodes = np.vstack([roots, surf.project(res.nodes[n_s:])]) if len(res.nodes) > n_s else roots
+    parent = np.full(len(nodes), -1, np.int64)
+    artery = np.empty(len(nodes), np.int64)
+    for i in range(len(order)):
+        idx = np.arange(first[i], first[i + 1])
+        parent[idx[1:]] = idx[:-1]
+        artery[idx] = i
+    grown = np.arange(n_s, len(res.nodes))
+    parent[n_trunk:] = to_full[res.parent[grown]]
+    artery[n_trunk:] = artery[sprouts[res.root[grown]]]
+    keep = prune_twigs(nodes, parent, n_trunk, twig)
+    pruned = int((~keep).sum())
+    nodes, parent = compact(nodes, parent, keep)
+    artery = artery[keep]
+    # 5. Murray in three trees (LAD from the bifurcation, LCX, RCA) scaled to their radii;
+    # the left main joins LAD and LCX, so Murray's law gives its radius.
+    radii = murray_radii(parent, root_radius=[radius[k] for k in order], exponent=exponent)
+    r_lm = (radius["LAD"] ** exponent + radius["LCX"] ** exponent) ** (1.0 / exponent)
+    n0 = len(nodes)
+    lm_idx = n0 + np.arange(len(lm) - 1)
+    nodes = np.vstack([nodes, lm[:-1]])
+    parent = np.concatenate([parent, np.r_[-1, lm_idx[:-1]]])
+    b_idx, lcx0 = int(first[0]), int(first[1])
+    parent[b_idx] = lm_idx[-1]
+    parent[lcx0] = b_idx
+    radii = np.concatenate([radii, np.full(len(lm_idx), r_lm)])
+    radii[b_idx] = r_lm
+    artery = np.concatenate([artery, np.zeros(len(lm_idx), np.int64)])
+
+    # 6. Sweep and union: one closed manifold mesh.
+    child = np.flatnonzero(parent >= 0)
+    edges = np.stack([parent[child], child], axis=1)
+    made, sweep = thick_graph(
+        nodes, edges, parent, radii, pieces="branch", segments=segments,
+        smooth_iterations=smooth_it, junctions=junctions, junction_subdivisions=2,
+        extend=0.5, join=True, solver=solver, cap=cap,
+    )  # fmt: skip
+    if not isinstance(made, bpy.types.Mesh):
+        raise OpError(protocol.INTERNAL, "the coronary tree was not joined")
+    made.name = name
+    obj = mesh_object(name, made, recipe=recipe, smooth=True)
+    kids = np.bincount(parent[parent >= 0], minlength=len(nodes))
+    forks = kids >= 2
+    resid = murray_residual(parent, radii, exponent)
+    sweep.update(
+        radius_mode="murray",
+        radius_source="lad_radius, lcx_radius, rca_radius (Dodge 1992); left main by Murray",
+        radius_min=float(radii.min()),
+        radius_max=float(radii.max()),
+        parent_links="trunks + space colonization",
+        murray_exponent=exponent,
+        trees=int((parent < 0).sum()),
+        root_radii=radii[parent < 0].tolist(),
+        leaf_radius_min=float(radii[kids == 0].min()),
+        leaf_radius_max=float(radii[kids == 0].max()),
+        bifurcations=int(forks.sum()),
+        murray_residual_max=float(resid[forks].max()) if forks.any() else 0.0,
+        graph_object="(not kept)",
+    )
+    graph_name = None
+    if keep_graph:
+        g = create_object(f"{name}_Graph", MeshArrays(vertices=nodes, edges=edges))
+        write_point_attribute(g.data, PARENT_ATTR, parent.astype(np.int32))
+        write_point_attribute(g.data, "bp_radius", radii.astype(np.float32))
+        write_point_attribute(g.data, "bp_artery", artery.astype(np.int32))
+        graph_name = sweep["graph_object"] = g.name
+
+    seg_len = np.zeros(len(nodes))
+    seg_len[child] = np.linalg.norm(nodes[child] - nodes[parent[child]], axis=1)
+    arteries = []
+    for i, k in enumerate(order):
+        mine = artery == i
+        mine[n0:] = False  # the left main is reported on its own
+        arteries.append(
+            {
+                "name": k,
+                "ostium": (trunks["RCA"][0] if k == "RCA" else lm[0]).tolist(),
+                "proximal_radius_m": radius[k],
+                "reference": REFERENCE[k],
+                "trunk_nodes": len(trunks[k]),
+                "nodes": int(mine.sum()),
+                "branches": int((mine & forks).sum()) + 1,
+                "length_m": float(seg_len[mine].sum()),
+                "leaves": int((mine & (kids == 0)).sum()),
+            }
+        )
+    d = surf.distance(nodes) * 1e3
+    out = object_report(obj)
+    out["coronary"] = {
+        "heart": heart_desc,
+        "stand_in": stand_in,
+        "heart_frame": {
+            "apex_z": float(surf.lo[2]),
+            "base_z": float(surf.hi[2]),
+            "height_m": surf.height,
+            "axis_xy": surf.axis.tolist(),
+            "convention": "z apex -> base, left heart +x, anterior +y (build_heart's)",
+            "lm_ostium": lm[0].tolist(),
+            "lm_bifurcation": bif.tolist(),
+            "lm_length_m": float(np.linalg.norm(np.diff(lm, axis=0), axis=1).sum()),
+            "rca_ostium": trunks["RCA"][0].tolist(),
+            "attractors": len(att),
+        },
+        "arteries": arteries,
+        "lm_radius_m": float(r_lm),
+        "lm_reference_radius_m": LM_REFERENCE_RADIUS,
+        "colonization": {
+            **res.stats,
+            "trunk_nodes": n_trunk,
+            "sprouts": n_s,
+            "attractors_near_trunks": int(len(att) - len(att_left)),
+            "twig_nodes_pruned": pruned,
+        },
+        "sweep": sweep,
+        "graph_object": graph_name,
+        "sources": SOURCES,
+        "surface_distance_mm": {
+            "min": float(d.min()),
+            "median": float(np.median(d)),
+            "max": float(d.max()),
+        },
+    }
+    return out
