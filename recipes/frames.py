@@ -96,17 +96,23 @@ def stencil_tangents(points: np.ndarray, closed: bool = False, width: int = 5) -
     safe = np.where(own, 1.0, diff)
     prod_all = np.prod(safe, axis=0)
     own_weight = np.sum(np.where(own, 0.0, 1.0 / safe), axis=0)
-    d = np.zeros((n, 3))
+    weights = np.empty((w, n))
     for k in range(w):
         denom = np.ones(n)
         for m in range(w):
             if m != k:
                 denom *= x[k] - x[m]
-        wk = np.where(own[k], own_weight, prod_all / safe[k] / denom)
-        d += wk[:, None] * points[idx[k]]
-    bisector = _chord_tangents(points, closed)
+        weights[k] = np.where(own[k], own_weight, prod_all / safe[k] / denom)
+    # Per coordinate: gather the stencil's values (w, n), weight them, sum over the stencil.
+    coords = np.ascontiguousarray(points.T)
+    d = np.empty((n, 3))
+    for c in range(3):
+        g = coords[c][idx]
+        g *= weights
+        d[:, c] = g.sum(axis=0)
     bad = np.linalg.norm(d, axis=1) < 1e-6
-    d[bad] = bisector[bad]
+    if bad.any():
+        d[bad] = _chord_tangents(points, closed)[bad]
     return _normalize(d)
 
 
@@ -297,7 +303,7 @@ def _rotate_about(v: np.ndarray, axis: np.ndarray, angle: np.ndarray) -> np.ndar
 def validate_spine(pts: np.ndarray, closed: bool) -> None:
     """Refuse repeated consecutive points (they have no direction); field names the index."""
     seg = np.linalg.norm(np.diff(pts, axis=0), axis=1)
-    extent = float(np.ptp(pts, axis=0).max()) if len(pts) else 0.0
+    extent = float((pts.max(axis=0) - pts.min(axis=0)).max()) if len(pts) else 0.0
     tol = 1e-9 * max(extent, 1e-9)
     bad = seg <= tol
     if bad.any():
