@@ -57,6 +57,32 @@ def _write_materials(me: bpy.types.Mesh, mesh: MeshArrays) -> None:
         attr.data.foreach_set("value", mesh.material_indices)
 
 
+def write_point_attribute(me: bpy.types.Mesh, name: str, values: np.ndarray) -> None:
+    """One value per vertex as a named point attribute: integers as INT (int32), anything
+    else as FLOAT (float32); an attribute of that name is replaced."""
+    vals = np.asarray(values)
+    if vals.shape != (len(me.vertices),):
+        raise ValueError(f"{name}: needs one value per vertex ({len(me.vertices)})")
+    is_int = np.issubdtype(vals.dtype, np.integer)
+    old = me.attributes.get(name)
+    if old is not None:
+        me.attributes.remove(old)
+    attr = me.attributes.new(name, "INT" if is_int else "FLOAT", "POINT")
+    attr.data.foreach_set("value", vals.astype(np.int32 if is_int else np.float32))
+
+
+def read_point_attribute(me: bpy.types.Mesh, name: str) -> np.ndarray | None:
+    """A point attribute written by write_point_attribute (int32 or float32), or None when the
+    mesh has none of that name, domain and type."""
+    attr = me.attributes.get(name)
+    if attr is None or attr.domain != "POINT" or attr.data_type not in ("INT", "FLOAT"):
+        return None
+    out = np.empty(len(me.vertices), np.int32 if attr.data_type == "INT" else np.float32)
+    if len(out):
+        attr.data.foreach_get("value", out)
+    return out
+
+
 def create_object(
     name: str,
     mesh: MeshArrays,
@@ -332,3 +358,68 @@ def mesh_object(
     if recipe is not None:
         set_recipe(obj, recipe)
     return obj
+
+
+# -- Paths as curve objects -------------------------------------------------------------------
+#
+# A path result (a grown centre line, a helix strand) is stored as what Blender users expect
+# of a path: a curve object with one POLY spline whose points are exactly the path's points
+# (float32, like mesh positions), so it can be bevelled, used by a Curve modifier, or given
+# back by name to a tool (build_vessel's spine_object).
+
+
+def create_curve_object(
+    name: str,
+    points: np.ndarray,
+    recipe: dict[str, Any] | None = None,
+    closed: bool = False,
+    collection: bpy.types.Collection | None = None,
+) -> bpy.types.Object:
+    """A new curve object (3D, one POLY spline through points (n, 3), n >= 2, w = 1) in the
+    scene, carrying its recipe; closed makes the spline cyclic. The real name is on the
+    object (Blender may append .001)."""
+    pts = np.asarray(points, dtype=np.float64).reshape(-1, 3)
+    cu = bpy.data.curves.new(name, type="CURVE")
+    try:
+        cu.dimensions = "3D"
+        spline = cu.splines.new("POLY")
+        spline.points.add(len(pts) - 1)  # a new spline has one point
+        co = np.ones((len(pts), 4), np.float32)
+        co[:, :3] = pts
+        spline.points.foreach_set("co", co.ravel())
+        spline.use_cyclic_u = bool(closed)
+        obj = bpy.data.objects.new(name, cu)
+    except Exception:
+        bpy.data.curves.remove(cu)
+        raise
+    (collection or bpy.context.scene.collection).objects.link(obj)
+    if recipe is not None:
+        set_recipe(obj, recipe)
+    return obj
+
+
+def read_curve_points(obj: bpy.types.Object, world: bool = True) -> np.ndarray:
+    """The points (n, 3) float64 of a curve object's splines, in order, world space by
+    default: POLY and NURBS spline points (x, y, z of co; for NURBS these are control
+    points), Bezier knots (bezier_points co, which lie on the curve). Several splines are
+    concatenated in order; whether the first is cyclic is obj.data.splines[0].use_cyclic_u."""
+    parts = []
+    for spline in obj.data.splines:
+        if spline.type == "BEZIER":
+            n = len(spline.bezier_points)
+            buf = np.empty(n * 3, np.float32)
+            if n:
+                spline.bezier_points.foreach_get("co", buf)
+            parts.append(buf.reshape(n, 3))
+        else:
+            n = len(spline.points)
+            buf = np.empty(n * 4, np.float32)
+            if n:
+                spline.points.foreach_get("co", buf)
+            parts.append(buf.reshape(n, 4)[:, :3])
+    pts = np.concatenate(parts).astype(np.float64) if parts else np.zeros((0, 3))
+    if world and len(pts):
+        m = np.array(obj.matrix_world, dtype=np.float64)
+        if not np.allclose(m, np.eye(4)):
+            pts = pts @ m[:3, :3].T + m[:3, 3]
+    return pts

@@ -285,3 +285,238 @@ def point_noise_vector(
         return n[0], n[1], n[2]
 
     return evaluate
+
+
+# --- the same fields sampled on a fine lattice and interpolated (fast sequential walks) -----
+#
+# A walk whose next point depends on the field at this one (tropism growth) evaluates the
+# field at one point per step, which in pure Python is the whole cost (~5 us per exact
+# evaluation of three Perlin components). LatticeNoise trades exactness for speed: the field
+# is sampled at the nodes of a lattice k times finer than the noise's own (spacing
+# h = 1 / (frequency k) model units) and read between nodes by trilinear interpolation:
+# 3 x 7 multiply-adds per step from the coefficients of the lattice cell the point is in,
+# computed when a walk first enters that cell and cached.
+#
+# A cell's nodes cost two small matrix products: inside a noise cell the improved-noise value
+# is sum_c W_c(f) g_c . (f - c) over its 8 corners c (W_c the products of faded weights), and
+# its derivatives are likewise linear in the 24 corner gradient components, so at the fixed
+# node offsets f it is a constant (nodes x 24) matrix (derivative matrices for the curl)
+# times those 24 hashed numbers, which are looked up once per noise cell. Nodes therefore
+# equal the exact field to round-off. (Sampling whole noise cells at once, (k + 1)^3 nodes,
+# was measured first: a wandering walk touches only ~8 of a cell's k^3 = 512 lattice cells,
+# so it spent most of its time on nodes it never used.)
+#
+# Interpolation error (per component, |interpolated - exact|): second order in h,
+# <= (h^2 / 8) (max |n_xx| + max |n_yy| + max |n_zz|). Measured over 200,000 random points,
+# offset mode, components in [-1, 1]: k = 4: max 0.13, rms 0.034; k = 8 (the default):
+# max 0.041, rms 0.009; k = 16: max 0.010, rms 0.0023 (tests/core/test_noise.py checks
+# k = 8 and the factor ~4 per halving of h). The interpolated field is continuous (C0) with
+# derivatives that jump across lattice faces, and in curl mode it is divergence-free only up
+# to the same interpolation error.
+
+#: Default lattice nodes per noise cell and axis: spacing 1/8 of the noise cell (1/frequency).
+DEFAULT_SUBDIVISIONS = 8
+MAX_SUBDIVISIONS = 16  # the per-cell matrices are k^3 x 8 x 24 floats (6 MB at 16)
+#: Bound on what one LatticeNoise caches for a long wandering walk: lattice cells (24
+#: coefficients each, ~0.9 kB) and noise cells' corner gradients (24 x 3 each).
+_MAX_CELLS = 32768
+
+# Corner order used throughout: x-major (i, j, k) = 000, 001, 010, 011, 100, 101, 110, 111.
+_CORNERS = np.array([(i, j, k) for i in (0, 1) for j in (0, 1) for k in (0, 1)], np.float64)
+#: Trilinear coefficients (c0, cu, cv, cw, cuv, cuw, cvw, cuvw) of a cell from its 8 corner
+#: values: f = c0 + cu u + cv v + cw w + cuv u v + cuw u w + cvw v w + cuvw u v w.
+_TRILINEAR = np.array(
+    [
+        [1, 0, 0, 0, 0, 0, 0, 0],
+        [-1, 0, 0, 0, 1, 0, 0, 0],
+        [-1, 0, 1, 0, 0, 0, 0, 0],
+        [-1, 1, 0, 0, 0, 0, 0, 0],
+        [1, 0, -1, 0, -1, 0, 1, 0],
+        [1, -1, 0, 0, -1, 1, 0, 0],
+        [1, -1, -1, 1, 0, 0, 0, 0],
+        [-1, 1, 1, -1, 1, -1, -1, 1],
+    ],
+    dtype=np.float64,
+)
+
+
+@lru_cache(maxsize=16)
+def _node_matrices(k: int) -> tuple[np.ndarray, np.ndarray]:
+    """(A, D): A (K^3, 24) maps one noise cell's corner gradients (8 corners x 3, corner-major)
+    to improved-noise values at the cell's K^3 = (k + 1)^3 lattice nodes (node (a, b, c) at
+    row (a K + b) K + c, local coordinates (a, b, c) / k); D (3, K^3, 24) to the derivatives
+    along x, y, z in lattice coordinates."""
+    t = np.arange(k + 1, dtype=np.float64) / k
+    fade = t * t * t * (t * (t * 6.0 - 15.0) + 10.0)
+    dfade = 30.0 * t * t * (t * (t - 2.0) + 1.0)
+    g = np.stack(np.meshgrid(*(np.arange(k + 1),) * 3, indexing="ij"), -1).reshape(-1, 3)
+    f = t[g]  # (K^3, 3) local coordinates
+    u, du = fade[g], dfade[g]
+    a = np.zeros((len(g), 8, 3))
+    d = np.zeros((3, len(g), 8, 3))
+    for ci, corner in enumerate(_CORNERS):
+        w_ax = np.where(corner > 0, u, 1.0 - u)  # (K^3, 3) per-axis weights
+        dw_ax = np.where(corner > 0, du, -du)
+        w = w_ax.prod(axis=1)
+        rel = f - corner  # (K^3, 3)
+        a[:, ci, :] = w[:, None] * rel
+        for b in range(3):
+            others = np.prod(np.delete(w_ax, b, axis=1), axis=1)
+            dw = dw_ax[:, b] * others  # d W_c / d f_b
+            d[b, :, ci, :] = dw[:, None] * rel
+            d[b, :, ci, b] += w
+    n = len(g)
+    return a.reshape(n, 24), d.reshape(3, n, 24)
+
+
+def _cell_rows(k: int) -> np.ndarray:
+    """(k^3, 8): node rows of every lattice cell's corners (x-major) within a noise cell;
+    cell (a, b, c) at index (a k + b) k + c."""
+    K = k + 1
+    g = np.stack(np.meshgrid(*(np.arange(k),) * 3, indexing="ij"), -1).reshape(-1, 3)
+    first = (g[:, 0] * K + g[:, 1]) * K + g[:, 2]
+    offsets = np.array([0, 1, K, K + 1, K * K, K * K + 1, K * K + K, K * K + K + 1])
+    return first[:, None] + offsets[None, :]
+
+
+@lru_cache(maxsize=8)
+def _cell_matrices(k: int) -> np.ndarray:
+    """(k^3, 8, 24): every lattice cell's trilinear coefficients as a matrix on the noise
+    cell's 24 corner-gradient numbers (_TRILINEAR times the cell's 8 node rows)."""
+    a, _ = _node_matrices(k)
+    return np.einsum("ij,cjk->cik", _TRILINEAR, a[_cell_rows(k)])
+
+
+@lru_cache(maxsize=8)
+def _cell_derivative_matrices(k: int) -> np.ndarray:
+    """(3, k^3, 8, 24): the same for the derivatives along x, y, z (curl mode)."""
+    _, d = _node_matrices(k)
+    rows = _cell_rows(k)
+    return np.stack([np.einsum("ij,cjk->cik", _TRILINEAR, d[b][rows]) for b in range(3)])
+
+
+class LatticeNoise:
+    """noise_vector(points, frequency, seed, mode) sampled on a lattice of spacing
+    1 / (frequency * subdivisions) and trilinearly interpolated (see the notes above).
+
+    `field(points)` evaluates it on (m, 3) arrays; `point_evaluator()` returns a pure-float
+    f(x, y, z) -> (v1, v2, v3) equal to `field` to round-off, for sequential loops (it caches
+    the coefficients of every lattice cell it enters; `field` caches nothing).
+    subdivisions: nodes per noise cell and axis, 1..16 (8: spacing 1/8 of 1/frequency).
+    """
+
+    def __init__(
+        self,
+        frequency: float = 1.0,
+        seed: int = 0,
+        mode: str = "offset",
+        subdivisions: int = DEFAULT_SUBDIVISIONS,
+    ) -> None:
+        if mode not in ("offset", "curl"):
+            raise InvalidInput("mode", f"must be 'offset' or 'curl', got {mode!r}")
+        self.frequency = checks.number(frequency, "frequency", 0.0, lo_open=True)
+        self.k = checks.integer(subdivisions, "subdivisions", 1, MAX_SUBDIVISIONS)
+        self.mode = mode
+        self._perm_arrays = [_permutation(s) for s in _component_seeds(_seed(seed))]
+        self.perms = [p.tolist() for p in self._perm_arrays]
+        self.scale = self.frequency * self.k  # world -> node coordinates
+        self._gradients: dict[tuple[int, int, int], np.ndarray] = {}
+
+    def _corner_gradients(self, X: int, Y: int, Z: int) -> np.ndarray:
+        """(24, 3): the 8 corner gradients (corner-major, x y z) of noise cell (X, Y, Z)
+        (already masked to 0..255) for each of the three component fields."""
+        hashes = []
+        for P in self.perms:
+            for i in (0, 1):
+                a = P[X + i]
+                for j in (0, 1):
+                    b = P[a + Y + j]
+                    for k in (0, 1):
+                        hashes.append(P[b + Z + k] & 15)
+        return _GRAD[hashes].reshape(3, 24).T
+
+    def _coefficients(self, ix: int, iy: int, iz: int) -> list[float]:
+        """The trilinear polynomial of lattice cell (ix, iy, iz) for the three components:
+        24 coefficients (c0, cu, cv, cw, cuv, cuw, cvw, cuvw) x 3 of its 8 node values, which
+        are rows of the node matrices times the noise cell's corner gradients (hashed once
+        per noise cell; the noise repeats every 256 cells)."""
+        k = self.k
+        tx, ty, tz = ix // k, iy // k, iz // k
+        key = (tx & 255, ty & 255, tz & 255)
+        g = self._gradients.get(key)
+        if g is None:
+            if len(self._gradients) >= _MAX_CELLS:
+                self._gradients.clear()
+            g = self._gradients[key] = self._corner_gradients(*key)
+        local = ((ix - tx * k) * k + (iy - ty * k)) * k + (iz - tz * k)
+        if self.mode == "offset":
+            return (_cell_matrices(k)[local] @ g).T.ravel().tolist()
+        # curl of the potential (n1, n2, n3), in lattice coordinates as noise_vector
+        dx, dy, dz = _cell_derivative_matrices(k)[:, local] @ g  # (8 coefficients, 3) each
+        curl = (dy[:, 2] - dz[:, 1], dz[:, 0] - dx[:, 2], dx[:, 1] - dy[:, 0])
+        return np.concatenate(curl).tolist()
+
+    def point_evaluator(self) -> Callable[[float, float, float], tuple[float, float, float]]:
+        """A pure-float f(x, y, z) -> (v1, v2, v3) of this field (no numpy call per point)."""
+        cells: dict[tuple[float, float, float], list[float]] = {}
+        coefficients = self._coefficients
+        scale = self.scale
+
+        def evaluate(x: float, y: float, z: float) -> tuple[float, float, float]:
+            X, Y, Z = x * scale, y * scale, z * scale
+            ix, iy, iz = X // 1.0, Y // 1.0, Z // 1.0  # floor without a function call
+            u, v, w = X - ix, Y - iy, Z - iz
+            key = (ix, iy, iz)
+            c = cells.get(key)
+            if c is None:
+                if len(cells) >= _MAX_CELLS:
+                    cells.clear()
+                c = cells[key] = coefficients(int(ix), int(iy), int(iz))
+            a0, b0, c0, d0, e0, f0, g0, h0, a1, b1, c1, d1, e1, f1, g1, h1, a2, b2, c2, d2, e2, f2, g2, h2 = c  # fmt: skip
+            vw = v * w
+            return (
+                a0 + u * (b0 + v * e0 + w * (f0 + v * h0)) + v * c0 + w * d0 + vw * g0,
+                a1 + u * (b1 + v * e1 + w * (f1 + v * h1)) + v * c1 + w * d1 + vw * g1,
+                a2 + u * (b2 + v * e2 + w * (f2 + v * h2)) + v * c2 + w * d2 + vw * g2,
+            )
+
+        return evaluate
+
+    def field(self, points: object) -> np.ndarray:
+        """The interpolated field at points (m, 3) -> (m, 3) float64, the same arithmetic as the
+        point evaluator (they agree to round-off, ~1e-15). Node values come from the exact
+        batched noise_vector at the distinct corner nodes (nothing cached: scattered points
+        would otherwise fill whole noise cells)."""
+        pts = checks.points(points, "points", min_count=0)
+        if not len(pts):
+            return np.zeros((0, 3))
+        q = pts * self.scale
+        cell = np.floor(q)
+        frac = q - cell
+        ic = cell.astype(np.int64)
+        corners = (ic[:, None, :] + _CORNERS.astype(np.int64)[None, :, :]).reshape(-1, 3)
+        nodes, inv = np.unique(corners, axis=0, return_inverse=True)
+        vals = self._node_values(nodes)[inv.ravel()].reshape(len(pts), 8, 3)
+        c000, c001, c010, c011, c100, c101, c110, c111 = (vals[:, i] for i in range(8))
+        a = c000
+        b = c100 - c000
+        c = c010 - c000
+        d = c001 - c000
+        e = c000 - c010 - c100 + c110
+        f = c000 - c001 - c100 + c101
+        g = c000 - c001 - c010 + c011
+        h = c001 + c010 - c000 - c011 + c100 - c101 - c110 + c111
+        u, v, w = frac[:, :1], frac[:, 1:2], frac[:, 2:]
+        vw = v * w
+        return a + u * (b + v * e + w * (f + v * h)) + v * c + w * d + vw * g
+
+    def _node_values(self, nodes: np.ndarray) -> np.ndarray:
+        """Exact field (n, 3) at integer node coordinates (n, 3) of this lattice."""
+        # Node coordinates divided by k are the noise's lattice coordinates: evaluate there
+        # with frequency 1 (the same numbers noise_vector computes from world points).
+        p = nodes.astype(np.float64) / self.k
+        seeds = self._perm_arrays
+        if self.mode == "offset":
+            return np.stack([_perlin_core(p, perm, False)[0] for perm in seeds], axis=1)
+        g1, g2, g3 = (_perlin_core(p, perm, True)[1] for perm in seeds)
+        return np.stack([g3[:, 1] - g2[:, 2], g1[:, 2] - g3[:, 0], g2[:, 0] - g1[:, 1]], axis=1)

@@ -16,13 +16,14 @@ combine as G = normalize(sum_i w_i g_i(P)):
 
 Each step depends on the previous position (G is taken where the tip is), so the recurrence
 is one loop over steps; its body is pure float arithmetic (each influence compiled to a small
-closure, the noise field evaluated point-wise from per-cell cached gradients, noise.py), with
-no numpy call per step. Everything else — validation, the frames (one closed-form transport,
-propagate.transport_frames) — is whole-array. A batched relaxation (guess a window, evaluate
-the field on all of it, solve the blend recurrence by a prefix scan, repeat) was tried and
-measured: in a noise field the walk is chaotic (a 1e-14 change of the start grows to ~0.1
-units over 3,000 steps), the converged front advanced ~2.5 steps per pass, and it lost to the
-loop by about 10x (benchmarks/results_grow_path.md).
+closure; the noise field read by trilinear interpolation from node values sampled a noise
+cell at a time, noise.LatticeNoise, or evaluated exactly from per-cell cached gradients with
+subdivisions=0), with no numpy call per step. Everything else — validation, the frames (one
+closed-form transport, propagate.transport_frames) — is whole-array. A batched relaxation
+(guess a window, evaluate the field on all of it, solve the blend recurrence by a prefix
+scan, repeat) was tried and measured: in a noise field the walk is chaotic (a 1e-14 change
+of the start grows to ~0.1 units over 3,000 steps), the converged front advanced ~2.5 steps
+per pass, and it lost to the loop by about 10x (benchmarks/results_grow_path.md).
 """
 
 from __future__ import annotations
@@ -85,12 +86,20 @@ class Repulsion:
 @dataclass(frozen=True)
 class NoiseField:
     """The normalized noise vector field (noise.noise_vector): frequency in lattice cells per
-    model unit (feature size 1/frequency), mode 'offset' or 'curl'; seed None: the growth's."""
+    model unit (feature size 1/frequency), mode 'offset' or 'curl'; seed None: the growth's.
+
+    subdivisions k (default 8): the field is the noise sampled on a lattice of spacing
+    1 / (frequency k) — 1/8 of the feature size — and trilinearly interpolated
+    (noise.LatticeNoise), ~2x cheaper per step than exact noise; it differs from the exact
+    field by the interpolation error (offset mode, k = 8: max 0.04, rms 0.009 per component
+    of values in [-1, 1]; curl: max 0.22, rms 0.05 of magnitudes ~0..3; second order in
+    1/k). 0: the exact noise (bit-for-bit the earlier behaviour)."""
 
     frequency: float = 1.0
     seed: int | None = None
     mode: str = "offset"
     weight: float = 1.0
+    subdivisions: int = noise.DEFAULT_SUBDIVISIONS
 
 
 Influence = Gravity | Light | Attractor | Repulsion | NoiseField
@@ -146,6 +155,7 @@ def parse_influence(value: Any, field: str = "influences[0]") -> Influence:
             raise InvalidInput(f"{field}.mode", f"must be 'offset' or 'curl', got {inf.mode!r}")
         if inf.seed is not None:
             checks.integer(inf.seed, f"{field}.seed", 0, 2**63 - 1)
+        checks.integer(inf.subdivisions, f"{field}.subdivisions", 0, noise.MAX_SUBDIVISIONS)
     return inf
 
 
@@ -169,6 +179,8 @@ def _one(inf: Influence, p: np.ndarray, seed: int) -> np.ndarray:
         x = np.clip((np.linalg.norm(away, axis=1) - inf.radius) / inf.falloff, 0.0, 1.0)
         return g * (1.0 - x * x * (3.0 - 2.0 * x))[:, None]
     s = seed if inf.seed is None else inf.seed
+    if inf.subdivisions:
+        return _unit(noise.LatticeNoise(inf.frequency, s, inf.mode, inf.subdivisions).field(p))
     return _unit(noise.noise_vector(p, inf.frequency, s, inf.mode))
 
 
@@ -248,9 +260,13 @@ def grow_tropism(
     return transport_frames(pos, tangents, initial_normal)
 
 
-def _point_influence(inf: Influence, seed: int) -> Callable[[float, float, float], tuple]:
+def _point_influence(
+    inf: Influence, seed: int, raw: bool = False
+) -> Callable[[float, float, float], tuple]:
     """g_i at one point as a pure-float function (x, y, z) -> (gx, gy, gz): the step loop's
-    body stays a few dozen float operations, with no numpy call per step."""
+    body stays a few dozen float operations, with no numpy call per step. raw: a noise
+    field's vector is returned unnormalized and unweighted (for a lone influence, whose
+    direction is all the blend uses)."""
     sqrt = math.sqrt
     w = float(inf.weight)
     if isinstance(inf, Gravity):
@@ -288,13 +304,18 @@ def _point_influence(inf: Influence, seed: int) -> Callable[[float, float, float
 
         return away
     s_ = seed if inf.seed is None else inf.seed
-    if inf.mode == "offset":
+    if inf.subdivisions:
+        vec = noise.LatticeNoise(inf.frequency, s_, inf.mode, inf.subdivisions).point_evaluator()
+    elif inf.mode == "offset":
         vec = noise.point_noise_vector(inf.frequency, s_)
     else:
         freq, mode = inf.frequency, inf.mode
 
         def vec(x: float, y: float, z: float) -> tuple:  # curl: a numpy call per step
             return tuple(noise.noise_vector(np.array([[x, y, z]]), freq, s_, mode)[0])
+
+    if raw:
+        return vec
 
     def unit_noise(x: float, y: float, z: float) -> tuple:
         a, b, c = vec(x, y, z)
@@ -322,19 +343,29 @@ def _grow_loop(
 
     The body is pure float arithmetic: see the module docstring for why not batched.
     """
-    fns = [_point_influence(inf, seed) for inf in infs if inf.weight > 0]
+    active = [inf for inf in infs if inf.weight > 0]
+    if len(active) == 1:
+        # One influence: G = normalize(w g) is g's direction, so its raw vector will do.
+        field = _point_influence(active[0], seed, raw=True)
+    else:
+        fns = [_point_influence(inf, seed) for inf in active]
+
+        def field(x: float, y: float, z: float) -> tuple:
+            gx = gy = gz = 0.0
+            for fn in fns:
+                a, b, c = fn(x, y, z)
+                gx += a
+                gy += b
+                gz += c
+            return gx, gy, gz
+
     sqrt = math.sqrt
     lw = 1.0 - w
     x, y, z = (float(c) for c in p0)
     lx, ly, lz = (float(c) for c in l0)
     out = [0.0] * (6 * n)
     for i in range(n):
-        gx = gy = gz = 0.0
-        for fn in fns:
-            a, b, c = fn(x, y, z)
-            gx += a
-            gy += b
-            gz += c
+        gx, gy, gz = field(x, y, z)
         gn = sqrt(gx * gx + gy * gy + gz * gz)
         if gn > _EPS:
             s = w / gn

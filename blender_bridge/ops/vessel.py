@@ -12,8 +12,8 @@ from recipes.frames import rotation_minimizing_frames
 from recipes.sweep import scale_pairs, sweep
 
 from ..dispatch import Request, operation
-from ..meshes import create_object, mesh_object, tube_mesh
-from ..scene import new_name, object_report
+from ..meshes import create_object, mesh_object, read_curve_points, tube_mesh
+from ..scene import new_name, object_named, object_report
 
 
 def spine_points(req: Request, field: str = "spine") -> np.ndarray:
@@ -21,6 +21,17 @@ def spine_points(req: Request, field: str = "spine") -> np.ndarray:
     if field in req.attachments:
         return checks.points(req.attachments[field], field, min_count=2)
     return checks.points(req.args.get(field), field, min_count=2)
+
+
+def curve_spine(req: Request, field: str = "spine_object") -> np.ndarray:
+    """The world-space points of the curve object named by args[field] (read_curve_points)."""
+    obj = object_named(req.args.get(field), field)
+    if obj.type != "CURVE":
+        raise InvalidInput(field, f"{obj.name!r} is a {obj.type}, not a curve object")
+    pts = read_curve_points(obj)
+    if len(pts) < 2:
+        raise InvalidInput(field, f"curve {obj.name!r} has {len(pts)} point(s); needs 2")
+    return checks.points(pts, field, min_count=2)
 
 
 def max_vertices(req: Request) -> int:
@@ -50,7 +61,17 @@ def build_vessel(req: Request) -> dict[str, Any]:
     builder = a.get("builder", "geometry_nodes")
     if builder not in ("geometry_nodes", "numpy"):
         raise InvalidInput("builder", f"must be 'geometry_nodes' or 'numpy', got {builder!r}")
-    pts = spine_points(req)
+    has_points = a.get("spine") is not None or "spine" in req.attachments
+    has_object = a.get("spine_object") is not None
+    if has_points == has_object:
+        raise InvalidInput(
+            "spine", "give exactly one of spine (a list of points) or spine_object (a curve)"
+        )
+    pts = curve_spine(req) if has_object else spine_points(req)
+    if isinstance(a.get("radii"), list) and len(a["radii"]) != len(pts):
+        raise InvalidInput(
+            "radii", f"needs one value per spine point ({len(pts)}), got {len(a['radii'])}"
+        )
     if a.get("section") is not None:
         section = sections.polygon(a["section"], "section")
     else:

@@ -11,11 +11,19 @@ from .base import FieldError, Output, ToolEnv, tool
 
 
 class BuildVesselArgs(BaseModel):
-    spine: list[Point3] = Field(
+    spine: list[Point3] | None = Field(
+        None,
         min_length=2,
         max_length=1_000_000,
-        description="Centre-line points [x, y, z] in metres, in order; consecutive points must differ.",
+        description="Centre-line points [x, y, z] in metres, in order; consecutive points must "
+        "differ. Give this or spine_object.",
         examples=[[[0, 0, 0], [0, 0.5, 0.5], [0, 0, 1]]],
+    )
+    spine_object: ObjectName | None = Field(
+        None,
+        description="Instead of spine: the name of a curve object in the scene (e.g. made by "
+        "grow_path) whose points, in world space, are the centre line (POLY/NURBS points, "
+        "Bezier knots). Set closed=true yourself for a cyclic curve.",
     )
     radius: float = Field(
         0.1,
@@ -53,7 +61,12 @@ class BuildVesselArgs(BaseModel):
 
     @model_validator(mode="after")
     def _check(self) -> BuildVesselArgs:
-        if self.radii is not None and len(self.radii) != len(self.spine):
+        if (self.spine is None) == (self.spine_object is None):
+            raise FieldError(
+                "spine",
+                "give exactly one of spine (a list of points) or spine_object (a curve's name)",
+            )
+        if self.spine is not None and self.radii is not None and len(self.radii) != len(self.spine):
             raise FieldError(
                 "radii",
                 f"needs one value per spine point ({len(self.spine)}), got {len(self.radii)}",
@@ -62,7 +75,7 @@ class BuildVesselArgs(BaseModel):
             raise FieldError(
                 "caps", "a closed spine has no ends to cap; use caps=false with closed=true"
             )
-        if self.closed and len(self.spine) < 3:
+        if self.closed and self.spine is not None and len(self.spine) < 3:
             raise FieldError("spine", "a closed spine needs at least 3 points")
         return self
 
@@ -70,6 +83,9 @@ class BuildVesselArgs(BaseModel):
 @tool("build_vessel", BuildVesselArgs, ObjectResult, title="Build vessel (tube along a curve)")
 def build_vessel(env: ToolEnv, args: BuildVesselArgs) -> Output:
     """Sweep a circle (or a custom section) along a 3D spine with rotation-minimizing frames.
+
+    The spine is a list of points, or (spine_object) a curve already in the scene, e.g. the
+    path grow_path stored.
 
     Parallel-transport frames (double reflection, Wang et al. 2008) never flip on straight
     runs or twist on helices. Taper with `radii`; close loops with `closed`. Returns the

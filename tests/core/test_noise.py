@@ -106,3 +106,67 @@ def test_bad_inputs_name_the_field():
         noise.perlin3([[0.0, np.nan, 0.0]])
     with pytest.raises(InvalidInput, match="seed"):
         noise.perlin3(PTS, 1.0, seed=-1)
+
+
+# --- LatticeNoise: the field sampled on a finer lattice and interpolated ---------------------
+
+
+@pytest.mark.parametrize("mode", ["offset", "curl"])
+def test_lattice_nodes_equal_the_exact_field(mode):
+    lat = noise.LatticeNoise(2.5, seed=9, mode=mode, subdivisions=8)
+    nodes = RNG.integers(-200, 200, (400, 3)) / (2.5 * 8)  # lattice spacing 1 / (f k)
+    exact = noise.noise_vector(nodes, 2.5, 9, mode)
+    fn = lat.point_evaluator()
+    assert np.abs(np.array([fn(*p) for p in nodes.tolist()]) - exact).max() < 1e-12
+    assert np.abs(lat.field(nodes) - exact).max() < 1e-12
+
+
+@pytest.mark.parametrize("mode", ["offset", "curl"])
+def test_lattice_point_evaluator_equals_the_batched_field(mode):
+    lat = noise.LatticeNoise(3.0, seed=42, mode=mode)
+    pts = RNG.uniform(-1, 1, (3000, 3))
+    fn = lat.point_evaluator()
+    assert np.abs(np.array([fn(*p) for p in pts.tolist()]) - lat.field(pts)).max() < 1e-14
+
+
+def test_lattice_interpolation_error_is_small_and_second_order():
+    pts = RNG.uniform(-3, 3, (20000, 3))
+    exact = noise.noise_vector(pts, 1.0, 4)
+    err = {
+        k: np.abs(noise.LatticeNoise(1.0, 4, subdivisions=k).field(pts) - exact) for k in (4, 8, 16)
+    }
+    # The documented figures (noise.py): k = 8, the default, max ~0.04, rms ~0.009 per
+    # component of values in [-1, 1]; bound them with a margin for the sample.
+    assert err[8].max() < 0.05 and np.sqrt((err[8] ** 2).mean()) < 0.012
+    # Trilinear interpolation is second order: halving the spacing quarters the error.
+    for coarse, fine in ((4, 8), (8, 16)):
+        ratio = np.sqrt((err[coarse] ** 2).mean() / (err[fine] ** 2).mean())
+        assert 3.0 < ratio < 5.0
+    # And within the classical bound (h^2 / 8) sum_i max |d^2 n / dx_i^2| for k = 8, with
+    # the second derivatives measured by differences of the analytic gradient.
+    h2 = 1e-5
+    second = np.zeros(3)
+    for s in noise._component_seeds(4):
+        for i, e in enumerate(np.eye(3)):
+            gp = noise.perlin3_grad(pts + h2 * e, 1.0, s)[1][:, i]
+            gm = noise.perlin3_grad(pts - h2 * e, 1.0, s)[1][:, i]
+            second[i] = max(second[i], np.abs((gp - gm) / (2 * h2)).max())
+    bound = (1.0 / 8) ** 2 / 8 * second.sum()
+    assert err[8].max() <= bound
+
+
+def test_lattice_field_is_continuous_across_cell_faces():
+    lat = noise.LatticeNoise(2.0, seed=1)
+    x = 0.75  # a lattice plane: 0.75 * 2 * 8 = 12
+    p = np.column_stack([np.full(300, x), RNG.uniform(0, 2, 300), RNG.uniform(0, 2, 300)])
+    step = np.array([1e-10, 0.0, 0.0])
+    assert np.abs(lat.field(p - step) - lat.field(p + step)).max() < 1e-8
+
+
+def test_lattice_bad_inputs_name_the_field():
+    with pytest.raises(InvalidInput, match="subdivisions"):
+        noise.LatticeNoise(1.0, subdivisions=0)
+    with pytest.raises(InvalidInput, match="frequency"):
+        noise.LatticeNoise(float("nan"))
+    with pytest.raises(InvalidInput, match="mode"):
+        noise.LatticeNoise(1.0, mode="swirl")

@@ -8,6 +8,7 @@ import math
 import numpy as np
 import pytest
 
+from recipes import noise
 from recipes import tropism as tr
 from recipes.errors import InvalidInput
 
@@ -132,3 +133,40 @@ def test_bad_inputs_name_the_field():
         tr.grow_tropism((0, 0, 0), (0, 0, 1), 10, 0.1, 0.5, [tr.Repulsion((0, 0, 0), falloff=-1.0)])
     with pytest.raises(InvalidInput, match="W"):
         tr.grow_tropism((0, 0, 0), (0, 0, 1), 10, 0.1, float("nan"), g)
+
+
+def test_exact_noise_growth_equals_the_sequential_loop_with_exact_noise():
+    # subdivisions=0: the exact Perlin field at every step, as before the lattice.
+    infs = [tr.NoiseField(frequency=3.0, seed=42, subdivisions=0), tr.Gravity(weight=0.2)]
+    start = (0.05, 0.07, 0.11)
+    f = tr.grow_tropism(start, (0, 0, 1), 300, 0.01, 0.3, infs)
+    p = np.array(start, float)
+    L = np.array([0.0, 0.0, 1.0])
+    for k in range(300):
+        g = noise.noise_vector(p[None, :], 3.0, 42)[0]
+        G = g / np.linalg.norm(g) + 0.2 * np.array([0.0, 0.0, -1.0])
+        G /= np.linalg.norm(G)
+        D = 0.7 * L + 0.3 * G
+        L = D / np.linalg.norm(D)
+        p = p + 0.01 * L
+        assert np.abs(f.points[k + 1] - p).max() < 1e-9
+
+
+@pytest.mark.parametrize("start", [(0.05, 0.07, 0.11), (1.3, -0.4, 0.2)])
+def test_lattice_noise_growth_has_the_statistics_of_exact_noise_growth(start):
+    # The walk is chaotic (module docstring) and the normalized field is ill-conditioned
+    # where the noise vector is small, so single trajectories of the interpolated field
+    # (a few percent off the exact one) part ways; what must agree is how the path bends.
+    turns = []
+    for k in (0, 8):
+        infs = [tr.NoiseField(3.0, 42, subdivisions=k)]
+        f = tr.grow_tropism(start, (0, 0, 1), 20000, 0.01, 0.25, infs)
+        ang = tr.angle_to(f.tangents[1:], f.tangents[:-1])
+        turns.append((ang.mean(), np.percentile(ang, 95)))
+    (m0, p0), (m8, p8) = turns
+    assert abs(m8 / m0 - 1) < 0.05 and abs(p8 / p0 - 1) < 0.05
+
+
+def test_bad_noise_subdivisions_name_the_field():
+    with pytest.raises(InvalidInput, match=r"influences\[0\].subdivisions"):
+        tr.grow_tropism((0, 0, 0), (0, 0, 1), 10, 0.1, 0.5, [tr.NoiseField(subdivisions=-1)])
