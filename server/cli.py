@@ -46,7 +46,7 @@ def main(argv: list[str] | None = None) -> int:
     demo.add_argument(
         "--scene",
         action="append",
-        choices=["vessels", "kinematic", "heart", "foam"],
+        choices=["vessels", "kinematic", "heart", "coronary"],
         help="only these scenes (repeatable; default: all)",
     )
     args = p.parse_args(argv)

@@ -50,8 +50,8 @@ def scenes() -> list[tuple[str, list[tuple[str, dict[str, Any]]]]]:
     return [
         ("vessels", showcase_calls()),
         ("kinematic", kinematic.demo_calls()),
-        ("heart", heart.demo_calls() + graph.demo_calls_on_heart()),
-        ("foam", graph.demo_calls_foam()),
+        ("heart", heart.demo_calls()),
+        ("coronary", graph.demo_calls()),
     ]
 
 
@@ -73,7 +73,9 @@ def _table(rows: list[dict[str, Any]]) -> str:
 
 
 def _is_object(value: Any) -> bool:
-    return isinstance(value, dict) and "name" in value and isinstance(value.get("stats"), dict)
+    """A {name, stats} record with mesh statistics (paths carry other stats)."""
+    stats = value.get("stats") if isinstance(value, dict) else None
+    return "name" in value and isinstance(stats, dict) and "watertight" in stats if stats else False
 
 
 def _objects_with_stats(content: Any) -> list[dict[str, Any]]:
