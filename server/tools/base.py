@@ -162,6 +162,10 @@ def validation_error_result(exc: ValidationError) -> CallToolResult:
     return error_result("invalid_input", *describe_validation_error(exc))
 
 
+#: Every tool takes this extra argument (not part of its model): the call's time limit.
+TIMEOUT_ARG = "timeout_s"
+
+
 def _signature(model: type[BaseModel]) -> inspect.Signature:
     """Keyword parameters mirroring the model's fields, for MCP's schema generation."""
     params = []
@@ -184,6 +188,23 @@ def _signature(model: type[BaseModel]) -> inspect.Signature:
             )
         )
     params.append(
+        inspect.Parameter(
+            TIMEOUT_ARG,
+            inspect.Parameter.KEYWORD_ONLY,
+            default=None,
+            annotation=Annotated[
+                float | None,
+                Field(
+                    gt=0,
+                    le=3600,
+                    description="Time limit for this call (s); default: the tool's own, and never "
+                    "more than the server's BP_CALL_TIMEOUT. When it passes, the call fails with "
+                    "a timeout and the bridge is restarted with the scene restored.",
+                ),
+            ],
+        )
+    )
+    params.append(
         inspect.Parameter("ctx", inspect.Parameter.KEYWORD_ONLY, annotation=Context, default=None)
     )
     return inspect.Signature(params, return_annotation=Annotated[CallToolResult, None])
@@ -201,7 +222,8 @@ def make_function(spec: ToolSpec, bridge: Bridge, settings: Settings) -> Callabl
 
     async def fn(**kwargs: Any) -> CallToolResult:
         ctx = kwargs.pop("ctx", None)
-        unknown = sorted(set(_raw_arguments(ctx)) - set(spec.args.model_fields))
+        asked_timeout = kwargs.pop(TIMEOUT_ARG, None)
+        unknown = sorted(set(_raw_arguments(ctx)) - set(spec.args.model_fields) - {TIMEOUT_ARG})
         if unknown:
             # The SDK drops arguments its schema does not know before we see them; a typo
             # would then silently run with the default. Say so instead.
@@ -219,7 +241,7 @@ def make_function(spec: ToolSpec, bridge: Bridge, settings: Settings) -> Callabl
             bridge=bridge,
             settings=settings,
             ctx=ctx,
-            timeout=min(spec.timeout, settings.call_timeout),
+            timeout=min(asked_timeout or spec.timeout, settings.call_timeout),
         )
         try:
             out = await anyio.to_thread.run_sync(spec.handler, env, args)

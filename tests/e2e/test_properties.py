@@ -10,7 +10,7 @@ import math
 
 import anyio
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, Phase, given, settings
 from hypothesis import strategies as st
 from mcp import Client
 
@@ -76,21 +76,49 @@ def test_random_build_vessel_arguments_never_crash(clean, args) -> None:
         assert s["watertight"] == (s["boundary_edges"] == 0 and s["is_manifold"])
 
 
+small = st.one_of(
+    st.none(),
+    st.booleans(),
+    st.integers(-3, 40),
+    st.floats(-2, 2, allow_nan=False),
+    st.text(max_size=6),
+    st.lists(st.one_of(st.integers(-2, 5), st.floats(-1, 1, allow_nan=False)), max_size=3),
+)
+_SCHEMAS: dict[str, list[str]] = {}
+
+
+def tool_properties(bridge) -> dict[str, list[str]]:
+    """Every registered tool with its argument names, read from the server's own schemas."""
+    if not _SCHEMAS:
+
+        async def go() -> None:
+            srv = create_server(Settings(out_dir=bridge.settings.out_dir), bridge=bridge)
+            async with Client(srv) as c:
+                for t in (await c.list_tools()).tools:
+                    _SCHEMAS[t.name] = sorted(t.input_schema.get("properties", {}))
+
+        anyio.run(go)
+    return _SCHEMAS
+
+
 @settings(
-    max_examples=40, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
+    max_examples=60,
+    deadline=None,
+    suppress_health_check=[HealthCheck.function_scoped_fixture],
+    phases=[Phase.explicit, Phase.reuse, Phase.generate],  # each example runs Blender: no shrinking
 )
-@given(
-    name=st.sampled_from(
-        ["object_info", "delete_objects", "render_preview", "export_scene", "scene_info"]
-    ),
-    args=st.dictionaries(
-        st.sampled_from(["name", "names", "objects", "view", "size", "format", "path", "engine"]),
-        anything,
-        max_size=4,
-    ),
-)
-def test_random_arguments_to_other_tools_never_crash(clean, name, args) -> None:
+@given(data=st.data())
+def test_random_arguments_to_every_tool_never_crash(clean, data) -> None:
+    """Each of the server's tools, with random (mostly invalid) values for its own arguments
+    and an unknown one: an error value or a result, and a bridge that still answers."""
+    schemas = tool_properties(clean)
+    name = data.draw(st.sampled_from(sorted(schemas)), label="tool")
+    keys = [*schemas[name], "not_an_argument"]
+    args = data.draw(st.dictionaries(st.sampled_from(keys), small, max_size=5), label="args")
     (res,) = run(clean, [(name, args)])
     if res.is_error:
         assert res.content and res.content[0].text
+        if "not_an_argument" in args and "validation error" not in res.content[0].text:
+            # Past the schema's own checks, our wrapper names the unknown argument.
+            assert "not_an_argument" in res.content[0].text
     assert clean.call("ping")[0]["pong"]
