@@ -20,6 +20,7 @@ import numpy as np
 
 from . import checks
 from .errors import InvalidInput
+from .quaternions import quat_rotate
 
 _EPS = 1e-12
 
@@ -130,29 +131,6 @@ def _chord_tangents(points: np.ndarray, closed: bool) -> np.ndarray:
     rev = np.linalg.norm(t, axis=1) < 1e-9
     t[rev] = fwd[rev]
     return _normalize(t)
-
-
-def _qmul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Hamilton product a*b of quaternion arrays (..., 4) stored (w, x, y, z)."""
-    aw, ax, ay, az = np.moveaxis(a, -1, 0)
-    bw, bx, by, bz = np.moveaxis(b, -1, 0)
-    return np.stack(
-        [
-            aw * bw - ax * bx - ay * by - az * bz,
-            aw * bx + ax * bw + ay * bz - az * by,
-            aw * by - ax * bz + ay * bw + az * bx,
-            aw * bz + ax * by - ay * bx + az * bw,
-        ],
-        axis=-1,
-    )
-
-
-def _qrotate(q: np.ndarray, v: np.ndarray) -> np.ndarray:
-    """Rotate vectors v (m, 3) by unit quaternions q (m, 4)."""
-    w = q[:, :1]
-    u = q[:, 1:]
-    uv = np.cross(u, v)
-    return v + 2.0 * (w * uv + np.cross(u, uv))
 
 
 def _minimal_rotation(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -271,7 +249,7 @@ def rotation_minimizing_frames(
     # t_(i+1) at angle delta_i from u_(i+1), so psi_(i+1) = psi_i + delta_i and the whole
     # transport is one cumulative sum, with no sequential loop over points.
     ref = _reference_normals(loop_tan)
-    carried = _qrotate(steps, ref[:-1])
+    carried = quat_rotate(steps, ref[:-1])
     carried -= np.einsum("ij,ij->i", carried, loop_tan[1:])[:, None] * loop_tan[1:]
     delta = _signed_angle(ref[1:], _normalize(carried), loop_tan[1:])
     psi0 = _signed_angle(ref[:1], r0[None, :], loop_tan[:1])

@@ -27,6 +27,7 @@ import numpy as np
 from . import checks, noise
 from .errors import InvalidInput
 from .frames import Frames
+from .quaternions import quat_multiply, quat_rotate
 
 #: Largest chain one call may build (the (n, 4, 4) float64 output alone is 128 MB at 1e6).
 MAX_STEPS = 1_000_000
@@ -35,29 +36,6 @@ _EPS = 1e-12
 
 
 # --- quaternions (w, x, y, z), unit, acting as q v q* ------------------------------------------
-
-
-def quat_multiply(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Hamilton product a*b of quaternion arrays (..., 4) stored (w, x, y, z)."""
-    aw, ax, ay, az = np.moveaxis(a, -1, 0)
-    bw, bx, by, bz = np.moveaxis(b, -1, 0)
-    return np.stack(
-        [
-            aw * bw - ax * bx - ay * by - az * bz,
-            aw * bx + ax * bw + ay * bz - az * by,
-            aw * by - ax * bz + ay * bw + az * bx,
-            aw * bz + ax * by - ay * bx + az * bw,
-        ],
-        axis=-1,
-    )
-
-
-def quat_rotate(q: np.ndarray, v: np.ndarray) -> np.ndarray:
-    """Rotate vectors v (..., 3) by unit quaternions q (..., 4) (broadcasting)."""
-    w = q[..., :1]
-    u = q[..., 1:]
-    uv = np.cross(u, v)
-    return v + 2.0 * (w * uv + np.cross(u, uv))
 
 
 def quat_to_matrix(q: np.ndarray) -> np.ndarray:

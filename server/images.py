@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import io
+from pathlib import Path
 
 from PIL import Image, ImageDraw
 
@@ -41,3 +42,22 @@ def fit(png: bytes, max_bytes: int = MAX_IMAGE_BYTES) -> bytes:
         out = to_png(im)
         if len(out) <= max_bytes or im.size[0] <= 32:
             return out
+
+
+def png_path_in(out_dir: Path, rel: str, field: str = "save_path") -> Path:
+    """out_dir / rel as a .png path, refused (a BridgeError naming the field) when it leaves
+    out_dir: absolute, '..', or through a symlink (the path is resolved before the check)."""
+    from blender_bridge import protocol
+
+    from .bridge_client import BridgeError
+
+    p = Path(rel)
+    if p.suffix.lower() != ".png":
+        p = p.with_suffix(".png")
+    root = out_dir.resolve()
+    target = (root / p).resolve()
+    if p.is_absolute() or (target != root and root not in target.parents):
+        raise BridgeError(
+            protocol.INVALID_INPUT, f"must stay inside the output directory {root}", field
+        )
+    return target

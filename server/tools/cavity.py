@@ -11,16 +11,12 @@ material). The target is replaced atomically: a failed call changes nothing.
 from __future__ import annotations
 
 import io
-from pathlib import Path
 from typing import Annotated, Any, Literal
 
 from PIL import Image
 from pydantic import BaseModel, Field, model_validator
 
-from blender_bridge import protocol
-
-from ..bridge_client import BridgeError
-from ..images import compose_sheet, fit
+from ..images import compose_sheet, fit, png_path_in
 from ..models import ObjectName, ObjectResult, Point3, PositiveFloat, summarize
 from .base import FieldError, Output, ToolEnv, tool
 
@@ -333,19 +329,6 @@ class CutawayResult(BaseModel):
     saved_path: str | None = None
 
 
-def _confined(out_dir: Path, rel: str) -> Path:
-    p = Path(rel)
-    if p.suffix.lower() != ".png":
-        p = p.with_suffix(".png")
-    root = out_dir.resolve()
-    target = (root / p).resolve()
-    if p.is_absolute() or (target != root and root not in target.parents):
-        raise BridgeError(
-            protocol.INVALID_INPUT, f"must stay inside the output directory {root}", "save_path"
-        )
-    return target
-
-
 @tool("cutaway_preview", CutawayArgs, CutawayResult, read_only=True, idempotent=True, timeout=300.0)
 def cutaway_preview(env: ToolEnv, args: CutawayArgs) -> Output:
     """Render objects cut open by an axis plane so inner cavities show (e.g. a heart's chambers).
@@ -353,7 +336,7 @@ def cutaway_preview(env: ToolEnv, args: CutawayArgs) -> Output:
     The cut is made on temporary copies (boolean with a half-space box, section faces filled
     and flat); the scene is not changed. Returns the PNG as image content.
     """
-    save = _confined(env.settings.out_dir, args.save_path) if args.save_path else None
+    save = png_path_in(env.settings.out_dir, args.save_path) if args.save_path else None
     args_d: dict[str, Any] = args.model_dump(exclude={"save_path"})
     res, att = env.call("cutaway_preview", args_d)
     views = res["views"]

@@ -3,16 +3,12 @@
 from __future__ import annotations
 
 import io
-from pathlib import Path
 from typing import Literal
 
 from PIL import Image
 from pydantic import BaseModel, Field
 
-from blender_bridge import protocol
-
-from ..bridge_client import BridgeError
-from ..images import compose_sheet, fit
+from ..images import compose_sheet, fit, png_path_in
 from ..models import ObjectName
 from .base import Output, ToolEnv, tool
 
@@ -76,7 +72,7 @@ def render_preview(env: ToolEnv, args: RenderPreviewArgs) -> Output:
     per_view = args.size // 2 if args.view == "sheet" else args.size
     save = None
     if args.save_path is not None:
-        save = _confined(env.settings.out_dir, args.save_path)
+        save = png_path_in(env.settings.out_dir, args.save_path)
     res, att = env.call(
         "render_views",
         {
@@ -109,16 +105,3 @@ def render_preview(env: ToolEnv, args: RenderPreviewArgs) -> Output:
         f"{args.view} preview of {len(out.objects)} object(s), {w}x{h} px ({args.engine})",
         [png],
     )
-
-
-def _confined(out_dir: Path, rel: str) -> Path:
-    p = Path(rel)
-    if p.suffix.lower() != ".png":
-        p = p.with_suffix(".png")
-    root = out_dir.resolve()
-    target = (root / p).resolve()
-    if p.is_absolute() or (target != root and root not in target.parents):
-        raise BridgeError(
-            protocol.INVALID_INPUT, f"must stay inside the output directory {root}", "save_path"
-        )
-    return target

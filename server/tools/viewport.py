@@ -7,9 +7,8 @@ import io
 from PIL import Image
 from pydantic import BaseModel, Field
 
-from ..images import fit, to_png
+from ..images import fit, png_path_in, to_png
 from .base import Output, ToolEnv, tool
-from .render import _confined
 
 
 class ViewportScreenshotArgs(BaseModel):
@@ -57,7 +56,7 @@ def viewport_screenshot(env: ToolEnv, args: ViewportScreenshotArgs) -> Output:
     """
     save = None
     if args.save_path is not None:
-        save = _confined(env.settings.out_dir, args.save_path)
+        save = png_path_in(env.settings.out_dir, args.save_path)
     res, att = env.call("viewport_screenshot")
     im = Image.open(io.BytesIO(att["image"])).convert("RGB")
     if args.view_only:

@@ -41,3 +41,9 @@ def test_every_tool_has_schemas_annotations_and_a_description(tmp_path: Path) ->
         assert "ctx" not in t.input_schema.get("properties", {}), t.name
         for fname, prop in t.input_schema.get("properties", {}).items():
             assert "description" in prop or "$ref" in prop or "anyOf" in prop, (t.name, fname)
+
+
+def test_preview_save_paths_outside_the_output_directory_are_refused(tmp_path: Path) -> None:
+    for bad in ("../escape.png", "/tmp/abs.png", "a/../../x.png"):
+        res = _call(tmp_path, "render_preview", {"save_path": bad})
+        assert res.is_error and res.structured_content["error"]["field"] == "save_path", bad
