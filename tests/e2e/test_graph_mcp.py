@@ -13,6 +13,7 @@ from server.app import create_server, load_tools
 from server.config import Settings
 from server.tools.base import TOOLS
 from server.tools.graph import demo_calls
+from tests.mcp_helpers import call_tools
 
 pytestmark = pytest.mark.blender
 
@@ -25,13 +26,7 @@ GRAPH_TOOLS = {
 }
 
 
-def run(bridge, calls: list[tuple[str, dict]]) -> list:
-    async def go() -> list:
-        srv = create_server(Settings(out_dir=bridge.settings.out_dir), bridge=bridge)
-        async with Client(srv) as c:
-            return [await c.call_tool(name, args) for name, args in calls]
-
-    return anyio.run(go)
+run = call_tools
 
 
 def test_graph_tools_are_listed_with_typed_schemas(clean) -> None:

@@ -8,35 +8,20 @@ from __future__ import annotations
 import json
 import math
 
-import anyio
 import pytest
-from mcp import Client
 
-from server.app import create_server
-from server.config import Settings
 from server.tools.kinematic import demo_calls
+from tests.mcp_helpers import call_tools, listed_tools
 
 pytestmark = pytest.mark.blender
 
 TOOLS = ("build_shell", "build_helix", "grow_path", "build_vertebral_column", "run_preset")
 
 
-def run(bridge, calls: list[tuple[str, dict]]) -> list:
-    async def go() -> list:
-        srv = create_server(Settings(out_dir=bridge.settings.out_dir), bridge=bridge)
-        async with Client(srv) as c:
-            return [await c.call_tool(name, args) for name, args in calls]
-
-    return anyio.run(go)
+run = call_tools
 
 
-def listed(bridge) -> dict:
-    async def go() -> dict:
-        srv = create_server(Settings(out_dir=bridge.settings.out_dir), bridge=bridge)
-        async with Client(srv) as c:
-            return {t.name: t for t in (await c.list_tools()).tools}
-
-    return anyio.run(go)
+listed = listed_tools
 
 
 def error(res) -> dict:

@@ -16,6 +16,7 @@ from mcp import Client
 
 from server.app import create_server
 from server.config import Settings
+from tests.mcp_helpers import call_tools
 
 pytestmark = pytest.mark.blender
 
@@ -44,13 +45,7 @@ vessel_args = st.fixed_dictionaries(
 )
 
 
-def run(bridge, calls: list[tuple[str, dict]]) -> list:
-    async def go() -> list:
-        srv = create_server(Settings(out_dir=bridge.settings.out_dir), bridge=bridge)
-        async with Client(srv) as c:
-            return [await c.call_tool(name, args) for name, args in calls]
-
-    return anyio.run(go)
+run = call_tools
 
 
 @settings(
