@@ -108,6 +108,15 @@ def create_object(
     except Exception:
         bpy.data.meshes.remove(me)
         raise
+    return place(obj, recipe, collection)
+
+
+def place(
+    obj: bpy.types.Object,
+    recipe: dict[str, Any] | None,
+    collection: bpy.types.Collection | None = None,
+) -> bpy.types.Object:
+    """Link a new object into the scene (or a collection) and record how it was made."""
     (collection or bpy.context.scene.collection).objects.link(obj)
     if recipe is not None:
         set_recipe(obj, recipe)
@@ -354,10 +363,7 @@ def mesh_object(
     if smooth and len(me.polygons):
         me.shade_smooth()
     obj = bpy.data.objects.new(name, me)
-    (collection or bpy.context.scene.collection).objects.link(obj)
-    if recipe is not None:
-        set_recipe(obj, recipe)
-    return obj
+    return place(obj, recipe, collection)
 
 
 # -- Paths as curve objects -------------------------------------------------------------------
@@ -392,10 +398,7 @@ def create_curve_object(
     except Exception:
         bpy.data.curves.remove(cu)
         raise
-    (collection or bpy.context.scene.collection).objects.link(obj)
-    if recipe is not None:
-        set_recipe(obj, recipe)
-    return obj
+    return place(obj, recipe, collection)
 
 
 def read_curve_points(obj: bpy.types.Object, world: bool = True) -> np.ndarray:

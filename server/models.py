@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from typing import Annotated
+from typing import Annotated, Literal
 
 from pydantic import BaseModel, Field
 
@@ -10,6 +10,15 @@ FiniteFloat = Annotated[float, Field(allow_inf_nan=False)]
 PositiveFloat = Annotated[float, Field(gt=0, allow_inf_nan=False)]
 Point3 = tuple[FiniteFloat, FiniteFloat, FiniteFloat]
 Point2 = tuple[FiniteFloat, FiniteFloat]
+# Preview options shared by every tool that renders.
+RenderEngine = Annotated[
+    Literal["workbench", "cycles"],
+    Field(description="Workbench (fast, ~0.2 s) or Cycles CPU (realistic, slower)."),
+]
+CyclesSamples = Annotated[int, Field(ge=1, le=256, description="Cycles samples per pixel.")]
+PngSavePath = Annotated[
+    str | None, Field(description="Also write the PNG here, relative to the output directory.")
+]
 ObjectName = Annotated[str, Field(min_length=1, max_length=63, description="Blender object name")]
 
 

@@ -17,7 +17,16 @@ from PIL import Image
 from pydantic import BaseModel, Field, model_validator
 
 from ..images import compose_sheet, fit, png_path_in
-from ..models import ObjectName, ObjectResult, Point3, PositiveFloat, summarize
+from ..models import (
+    CyclesSamples,
+    ObjectName,
+    ObjectResult,
+    PngSavePath,
+    Point3,
+    PositiveFloat,
+    RenderEngine,
+    summarize,
+)
 from .base import FieldError, Output, ToolEnv, tool
 
 Solver = Literal["MANIFOLD", "EXACT", "FLOAT"]
@@ -301,13 +310,9 @@ class CutawayArgs(BaseModel):
         "both", description="The view facing the cut, a three-quarter view, or both side by side."
     )
     size: int = Field(512, ge=64, le=1024, description="Image height (and width per view), px.")
-    engine: Literal["workbench", "cycles"] = Field(
-        "workbench", description="Workbench (fast) or Cycles CPU (realistic, slower)."
-    )
-    samples: int = Field(16, ge=1, le=256, description="Cycles samples per pixel.")
-    save_path: str | None = Field(
-        None, description="Also write the PNG here, relative to the output directory."
-    )
+    engine: RenderEngine = "workbench"
+    samples: CyclesSamples = 16
+    save_path: PngSavePath = None
 
 
 class CutInfo(BaseModel):

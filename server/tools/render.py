@@ -9,7 +9,7 @@ from PIL import Image
 from pydantic import BaseModel, Field
 
 from ..images import compose_sheet, fit, png_path_in
-from ..models import ObjectName
+from ..models import CyclesSamples, ObjectName, PngSavePath, RenderEngine
 from .base import Output, ToolEnv, tool
 
 SHEET = ["front", "side", "top", "three_quarter"]
@@ -24,13 +24,9 @@ class RenderPreviewArgs(BaseModel):
         description="One view, or 'sheet' for a 2x2 of front, side, top, three-quarter.",
     )
     size: int = Field(512, ge=64, le=1024, description="Output image width and height (px).")
-    engine: Literal["workbench", "cycles"] = Field(
-        "workbench", description="Workbench (fast, ~0.2 s) or Cycles CPU (realistic, slower)."
-    )
-    samples: int = Field(16, ge=1, le=256, description="Cycles samples per pixel.")
-    save_path: str | None = Field(
-        None, description="Also write the PNG here, relative to the output directory."
-    )
+    engine: RenderEngine = "workbench"
+    samples: CyclesSamples = 16
+    save_path: PngSavePath = None
 
 
 class Camera(BaseModel):
