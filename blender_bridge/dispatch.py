@@ -15,6 +15,7 @@ from __future__ import annotations
 import importlib
 import logging
 import pkgutil
+import threading
 import time
 import traceback
 from collections.abc import Callable
@@ -27,6 +28,7 @@ import bpy
 from recipes.errors import InvalidInput, LimitExceeded
 
 from . import protocol
+from .channel import Channel
 
 log = logging.getLogger(__name__)
 
@@ -55,19 +57,62 @@ class Settings:
     allow_code: bool = False  # execute_code runs arbitrary Python: only with --allow-code
 
 
+#: Seconds between two progress frames at most once the first is sent: an operation may
+#: report every iteration, the client needs a few updates a second.
+PROGRESS_INTERVAL = 0.25
+
+
 @dataclass
 class Request:
-    """What an operation receives: arguments, attachments, settings, and a reply area."""
+    """What an operation receives: arguments, attachments, settings, a reply area, and the
+    channel to its client (progress out, cancellation in)."""
 
     op: str
     args: dict[str, Any]
     attachments: dict[str, Any]
     settings: Settings
     out_attachments: dict[str, Any] = field(default_factory=dict)
+    channel: Channel = field(default_factory=Channel)
+    _last_progress: float = -1.0
+    _stoppable: bool = True
 
     def recipe(self) -> dict[str, Any]:
         """How an object this request creates was made: tool, arguments, project version."""
         return {"tool": self.op, "args": self.args, "version": self.settings.version}
+
+    def report(
+        self,
+        done: float,
+        total: float | None = None,
+        message: str | None = None,
+        stoppable: bool = True,
+    ) -> None:
+        """Send done of total steps to the client, at most every PROGRESS_INTERVAL s (the last
+        step, and a change of `stoppable`, always go out). stoppable=False announces work that
+        no cancel check reaches until it ends (a render). Any thread may call it."""
+        now = time.monotonic()
+        last = total is not None and done >= total
+        if last or stoppable != self._stoppable or now - self._last_progress >= PROGRESS_INTERVAL:
+            self._last_progress = now
+            self._stoppable = stoppable
+            self.channel.send(
+                {"done": float(done), "total": total, "message": message, "stoppable": stoppable}
+            )
+
+    def progress(self, done: float, total: float | None = None, message: str | None = None) -> None:
+        """`report`, then `check_cancelled`: a long operation calls this every iteration."""
+        self.report(done, total, message)
+        self.check_cancelled()
+
+    def check_cancelled(self) -> None:
+        """Raise OpError("cancelled") if the client cancelled this request (or went away)."""
+        if threading.current_thread() is threading.main_thread():
+            self.channel.poll()
+        if self.channel.cancel.is_set():
+            raise OpError(
+                protocol.CANCELLED, f"{self.op} stopped: {self.channel.cancel.reason}; nothing "
+                "was changed",
+            )  # fmt: skip
 
 
 @dataclass
@@ -154,11 +199,14 @@ def handle(
     attachments: dict[str, Any],
     settings: Settings,
     after_mutation: Callable[[str], None] | None = None,
+    channel: Channel | None = None,
 ) -> tuple[dict[str, Any], dict[str, Any]]:
     """Run one request; return (reply header, reply attachments). Never raises.
 
     after_mutation: a host's hook, called with the operation's name after a mutating
     operation succeeded (the GUI host pushes one undo step per tool call with it).
+    channel: the host's way to send this request's progress frames and to hear its cancel
+    frame; a request cancelled before it starts is not run.
     """
     rid = header.get("id")
     name = header.get("op")
@@ -173,10 +221,14 @@ def handle(
         return protocol.error_header(
             rid, protocol.INVALID_INPUT, "args must be an object", "args"
         ), {}
-    req = Request(op=name, args=args, attachments=attachments, settings=settings)
+    req = Request(
+        op=name, args=args, attachments=attachments, settings=settings,
+        channel=channel if channel is not None else Channel(),
+    )  # fmt: skip
     txn = Transaction() if op.mutating else None
     t0 = time.perf_counter()
     try:
+        req.check_cancelled()
         result = op.func(req)
     except Exception as exc:
         if txn is not None:

@@ -6,7 +6,10 @@ accepts connections on a non-blocking listener, reads whatever bytes have arrive
 per-connection frame buffers, authenticates the first frame with the same token check as the
 headless host (`headless.check_hello`), runs each complete request through the shared
 dispatch table, and writes replies without blocking. One request runs at a time, in arrival
-order; each successful mutating call becomes one undo step named after the tool.
+order; each successful mutating call becomes one undo step named after the tool. While a
+request runs, its operation's progress frames are written to its connection, and between the
+operation's iterations the connection is read for a cancel frame (`ConnChannel`): there is no
+other thread to do it, so a render here is cancelled between views, not inside one.
 
 The rest of the module is the interface: add-on preferences (address, port, output folder,
 start with Blender), a View3D sidebar panel "Procedural" that starts and stops the bridge and
@@ -22,6 +25,7 @@ import logging
 import os
 import secrets
 import socket
+import threading
 import time
 from collections import deque
 from collections.abc import Callable
@@ -32,6 +36,7 @@ from typing import Any
 import bpy
 
 from . import dispatch, protocol
+from .channel import Channel
 from .headless import BODY_TIMEOUT, HANDSHAKE_TIMEOUT, MAX_CONNECTIONS, check_hello
 
 log = logging.getLogger(__name__)
@@ -126,6 +131,41 @@ class _Conn:
     out: deque[memoryview] = field(default_factory=deque)
     out_since: float | None = None  # when queued output last moved (None: nothing queued)
     closing: bool = False  # close once the queued reply is sent
+    pending: deque[protocol.Frame] = field(default_factory=deque)  # read while one ran
+
+
+class ConnChannel(Channel):
+    """A running request's channel in the timer host: writes its progress frames to the
+    connection and reads the connection for its cancel frame, on the main thread only."""
+
+    def __init__(self, host: TimerHost, conn: _Conn, request_id: Any) -> None:
+        super().__init__()
+        self.host, self.conn, self.rid = host, conn, request_id
+
+    def send(self, payload: dict[str, Any]) -> None:
+        if threading.current_thread() is not threading.main_thread():
+            return  # a render thread: the socket is the main thread's
+        self.host._queue(self.conn, {"id": self.rid, "progress": payload}, {})
+        try:
+            self.host._flush(self.conn)
+        except OSError:
+            self.cancel.cancel("the client's connection broke")
+
+    def poll(self) -> None:
+        conn = self.conn
+        while not self.cancel.is_set():
+            try:
+                frame = conn.reader.read(conn.sock)
+            except (protocol.ProtocolError, OSError):
+                conn.closing = True  # closed once the reply is queued and sent (or fails)
+                self.cancel.cancel("the client's connection closed")
+                return
+            if frame is None:
+                return
+            if frame.header.get("op") != protocol.CANCEL_OP:
+                conn.pending.append(frame)  # pipelined: answered in order after this one
+            elif frame.header.get("id") in (self.rid, None):
+                self.cancel.cancel("cancelled by the client")
 
 
 class TimerHost:
@@ -267,7 +307,7 @@ class TimerHost:
             log.info("dropping %s: frame incomplete after %g s", conn.peer, BODY_TIMEOUT)
             self._close(conn)
             return True
-        frame = conn.reader.read(conn.sock)
+        frame = conn.pending.popleft() if conn.pending else conn.reader.read(conn.sock)
         if frame is None:
             return conn.reader.started is not None
         if not conn.authed:
@@ -279,8 +319,10 @@ class TimerHost:
                 self._changed()
             else:
                 conn.closing = True
+        elif frame.header.get("op") == protocol.CANCEL_OP:
+            return True  # for a request already answered: nothing to stop, no reply
         else:
-            self._queue(conn, *self._run(frame))
+            self._queue(conn, *self._run(conn, frame))
         self._flush(conn)
         return True
 
@@ -309,7 +351,7 @@ class TimerHost:
             )
         return None
 
-    def _run(self, frame: protocol.Frame) -> tuple[dict[str, Any], dict[str, Any]]:
+    def _run(self, conn: _Conn, frame: protocol.Frame) -> tuple[dict[str, Any], dict[str, Any]]:
         header = frame.header
         name = header.get("op")
         refusal = self._refusal(header)
@@ -319,8 +361,9 @@ class TimerHost:
         else:
             t0 = time.perf_counter()
             reply = dispatch.handle(
-                header, frame.attachments, self.settings, after_mutation=self.after_mutation
-            )
+                header, frame.attachments, self.settings, after_mutation=self.after_mutation,
+                channel=ConnChannel(self, conn, header.get("id")),
+            )  # fmt: skip
             log.info(
                 "%s: %s in %.1f ms", name, reply[0].get("ok"), (time.perf_counter() - t0) * 1e3
             )

@@ -4,6 +4,10 @@ bpy timers never fire in module mode (FACTS.md), so this host runs its own loop:
 threads only read and write frames, and put each request on a queue that the main thread
 drains, calling the shared dispatch table. One request runs at a time, in arrival order, so
 clients never see each other's half-done work and replies never cross.
+
+While its request runs, a connection's thread forwards the operation's progress frames and
+listens for the client's cancel frame (or the connection dropping), which cancels the job:
+a queued job is then never started and a running one stops at its next check (channel.py).
 """
 
 from __future__ import annotations
@@ -11,13 +15,16 @@ from __future__ import annotations
 import hmac
 import logging
 import queue
+import select
 import socket
 import threading
+from collections import deque
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 from . import dispatch, journal, protocol
+from .channel import Channel
 
 log = logging.getLogger(__name__)
 
@@ -53,12 +60,27 @@ def check_hello(header: dict[str, Any], token: bytes) -> tuple[bool, dict[str, A
     }
 
 
+WAIT_POLL = 0.05  # s between looks at a running job's progress and the client's socket
+
+
+class JobChannel(Channel):
+    """Progress from the main thread (or a render thread) to the connection's thread."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.events: queue.SimpleQueue[dict[str, Any]] = queue.SimpleQueue()
+
+    def send(self, payload: dict[str, Any]) -> None:
+        self.events.put(payload)
+
+
 @dataclass
 class Job:
     header: dict[str, Any]
     attachments: dict[str, Any]
     done: threading.Event = field(default_factory=threading.Event)
     reply: tuple[dict[str, Any], dict[str, Any]] | None = None
+    channel: JobChannel = field(default_factory=JobChannel)
 
 
 class HeadlessHost:
@@ -99,8 +121,13 @@ class HeadlessHost:
             conn.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
             if self._handshake(conn):
                 conn.settimeout(None)
+                pending: deque[protocol.Frame] = deque()  # requests read while one ran
                 while not self.stopping.is_set():
-                    frame = protocol.recv(conn, body_timeout=BODY_TIMEOUT)
+                    frame = (
+                        pending.popleft()
+                        if pending
+                        else protocol.recv(conn, body_timeout=BODY_TIMEOUT)
+                    )
                     header = frame.header
                     if header.get("op") == "shutdown":
                         protocol.send(
@@ -108,9 +135,11 @@ class HeadlessHost:
                         )
                         self.stopping.set()
                         return
+                    if header.get("op") == protocol.CANCEL_OP:
+                        continue  # for a request already answered: nothing to stop
                     job = Job(header, frame.attachments)
                     self.jobs.put(job)
-                    job.done.wait()
+                    self._attend(conn, job, pending)
                     assert job.reply is not None
                     for part in protocol.encode_reply(*job.reply):
                         conn.sendall(part)
@@ -127,6 +156,35 @@ class HeadlessHost:
         finally:
             conn.close()
             self._conns.release()
+
+    def _attend(self, conn: socket.socket, job: Job, pending: deque[protocol.Frame]) -> None:
+        """Until the job is done: send its progress frames, and hear a cancel frame.
+
+        Requests the client sends meanwhile (pipelined) wait in pending, answered in order
+        after this one. A connection that closes or breaks meanwhile cancels the job (its
+        answer has nobody to go to) and raises, ending this connection's thread.
+        """
+        rid = job.header.get("id")
+        try:
+            while True:
+                finished = job.done.wait(WAIT_POLL)
+                while True:
+                    try:
+                        payload = job.channel.events.get_nowait()
+                    except queue.Empty:
+                        break
+                    protocol.send(conn, {"id": rid, "progress": payload})
+                if finished:
+                    return
+                if select.select([conn], [], [], 0)[0]:
+                    frame = protocol.recv(conn, body_timeout=BODY_TIMEOUT)
+                    if frame.header.get("op") != protocol.CANCEL_OP:
+                        pending.append(frame)
+                    elif frame.header.get("id") in (rid, None):
+                        job.channel.cancel.cancel("cancelled by the client")
+        except BaseException:
+            job.channel.cancel.cancel("the client's connection closed")
+            raise
 
     def _handshake(self, conn: socket.socket) -> bool:
         conn.settimeout(HANDSHAKE_TIMEOUT)
@@ -170,8 +228,9 @@ class HeadlessHost:
                 self._dirty = False
                 for job in batch:
                     job.reply = dispatch.handle(
-                        job.header, job.attachments, self.settings, after_mutation=self._mark_dirty
-                    )
+                        job.header, job.attachments, self.settings,
+                        after_mutation=self._mark_dirty, channel=job.channel,
+                    )  # fmt: skip
                 if self._dirty:
                     self._save_journal()
                 for job in batch:

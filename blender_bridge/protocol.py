@@ -13,6 +13,14 @@ Request header: {"id": int, "op": str, "args": {...}, "attachments": [...]}.
 Reply header:   {"id": int, "ok": true, "result": {...}, "attachments": [...]}
              or {"id": int, "ok": false, "error": {"type", "message", "field"}}.
 
+While a request runs, the bridge may send progress frames before its reply:
+                {"id": int, "progress": {"done": float, "total": float | null, "message": str}}
+(no "ok" key: a reader keeps reading until the frame with "ok"). The client may send
+                {"id": int, "op": "cancel"}
+on the same connection while its request runs: the bridge stops the operation at its next
+check and replies with the error type "cancelled" (the scene is left as it was). A cancel
+frame gets no reply of its own, and one for a request already answered is ignored.
+
 The first request on a connection must be {"op": "hello", "args": {"token": ...}}; the
 bridge compares the token in constant time and refuses everything before it.
 """
@@ -209,6 +217,17 @@ def decode(head: bytes, payload: bytearray | bytes) -> Frame:
     return Frame(header=header, attachments=out)
 
 
+def progress_header(
+    request_id: Any, done: float, total: float | None = None, message: str | None = None
+) -> dict[str, Any]:
+    """An intermediate frame of a running request: done of total steps, and what it is doing."""
+    return {"id": request_id, "progress": {"done": done, "total": total, "message": message}}
+
+
+#: The op of a cancel frame (handled by the hosts, never dispatched).
+CANCEL_OP = "cancel"
+
+
 def error_header(
     request_id: Any, etype: str, message: str, field_name: str | None = None
 ) -> dict[str, Any]:
@@ -230,5 +249,6 @@ UNKNOWN_OP = "unknown_operation"
 BLENDER_ERROR = "blender_error"  # Blender refused or failed; scene rolled back
 INTERNAL = "internal_error"  # a bug: scene rolled back, bridge still up
 TIMEOUT = "timeout"
+CANCELLED = "cancelled"  # the client cancelled the request; scene rolled back
 UNSUPPORTED = "unsupported"  # the operation needs another host (e.g. the GUI)
 BRIDGE_CRASHED = "bridge_crashed"

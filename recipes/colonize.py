@@ -26,6 +26,7 @@ all-pairs search and no per-node Python loop.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -89,6 +90,7 @@ def space_colonization(
     max_nodes: int = MAX_NODES,
     trunk_steps: int | None = None,
     min_gap: float | None = None,
+    progress: Callable[[int, int, int], bool] | None = None,
 ) -> ColonizationResult:
     """Grow a forest from roots toward attractors (Runions et al. 2007).
 
@@ -107,6 +109,9 @@ def space_colonization(
                       enough to cross the attractors' bounding box (diagonal / D + 1).
     min_gap:          a child closer than this to an existing node is not added; default
                       D / 10; 0 disables the rule (then only max_iterations stops a cycle).
+    progress:         called as progress(iteration, max_iterations, nodes) after each
+                      iteration; returning False stops the run (stop_reason "cancelled"), an
+                      exception it raises propagates (a host's cancellation).
     Returns ColonizationResult; stats: nodes, roots, iterations, stop_reason,
     attractors_total, attractors_left, leaves, branch_points (nodes with >= 2 children),
     segments (branch segments between roots/junctions/leaves), depth (max hops),
@@ -143,6 +148,8 @@ def space_colonization(
     iters = checks.integer(max_iterations, "max_iterations", 1, 100_000)
     cap = checks.integer(max_nodes, "max_nodes", 1, 5_000_000)
     gap = D / 10.0 if min_gap is None else checks.number(min_gap, "min_gap", lo=0.0)
+    if progress is not None and not callable(progress):
+        raise InvalidInput("progress", "must be callable(iteration, max_iterations, nodes)")
     diag = float(np.linalg.norm(np.ptp(np.vstack([att, rts]), axis=0)))
     t_max = (
         int(diag / D) + 1
@@ -270,6 +277,9 @@ def space_colonization(
         trunk_done[tr] += 1
         if full:
             reason = "max_nodes"
+            break
+        if progress is not None and progress(it, iters, len(index)) is False:
+            reason = "cancelled"
             break
     n = len(index)
     nodes = index.points.copy()

@@ -16,6 +16,7 @@ import subprocess
 import tempfile
 import threading
 import time
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -141,6 +142,10 @@ class Bridge:
         self.process: BridgeProcess | None = None if settings.attach else BridgeProcess(settings)
         self.client: BridgeClient | None = None
         self._lock = threading.Lock()
+        # One call at a time, restarts included: the connection serializes calls anyway, and
+        # a call that arrives while another replaces the bridge must wait for the new one
+        # instead of meeting the old one half-stopped.
+        self._call_lock = threading.Lock()
         self.restarts = 0
 
     def _ensure(self) -> BridgeClient:
@@ -176,6 +181,23 @@ class Bridge:
         args: dict[str, Any] | None = None,
         attachments: dict[str, Any] | None = None,
         timeout: float | None = None,
+        on_progress: Callable[[dict[str, Any]], None] | None = None,
+        cancelled: Callable[[], bool] | None = None,
+    ) -> tuple[dict[str, Any], dict[str, Any]]:
+        """Run op (see BridgeClient.call for progress and cancellation); a bridge that dies
+        meanwhile, or does not stop an operation that timed out or was cancelled, is replaced
+        (an owned one), with the scene restored from the journal."""
+        with self._call_lock:
+            return self._call(op, args, attachments, timeout, on_progress, cancelled)
+
+    def _call(
+        self,
+        op: str,
+        args: dict[str, Any] | None,
+        attachments: dict[str, Any] | None,
+        timeout: float | None,
+        on_progress: Callable[[dict[str, Any]], None] | None,
+        cancelled: Callable[[], bool] | None,
     ) -> tuple[dict[str, Any], dict[str, Any]]:
         if self.process is not None and self.process.starts and not self.process.alive():
             # It died between calls (killed, out of memory): restart now, and say so, since
@@ -190,7 +212,7 @@ class Bridge:
             )
         client = self._ensure()
         try:
-            return client.call(op, args, attachments, timeout)
+            return client.call(op, args, attachments, timeout, on_progress, cancelled)
         except BridgeConnectionError as exc:
             with self._lock:
                 client.close()
@@ -210,9 +232,10 @@ class Bridge:
                 ) from None
             raise BridgeError(exc.etype, exc.message, exc.field) from None
         except BridgeError as exc:
-            if exc.etype == protocol.TIMEOUT and self.process is not None:
-                # The child may be stuck in the long operation: replace it now, restoring the
-                # journal, so the next call gets an answer at once.
+            stuck = exc.etype in (protocol.TIMEOUT, protocol.CANCELLED) and not exc.stopped
+            if stuck and self.process is not None:
+                # The child is stuck in the operation (no cancel check reached): replace it
+                # now, restoring the journal, so the next call gets an answer at once.
                 with self._lock:
                     self.process.stop()
                     self.client = None
@@ -222,8 +245,16 @@ class Bridge:
                 except BridgeError as start_exc:
                     log.error("bridge restart after timeout failed: %s", start_exc)
                 raise BridgeError(
-                    protocol.TIMEOUT,
+                    exc.etype,
                     f"{exc.message}; the bridge was restarted: {self._restored_text()}",
+                    stopped=False,
+                ) from None
+            if stuck:
+                raise BridgeError(
+                    exc.etype,
+                    f"{exc.message}; the attached Blender is still running it and answers "
+                    "again once it finishes",
+                    stopped=False,
                 ) from None
             raise
 

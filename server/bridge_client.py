@@ -3,23 +3,33 @@
 from __future__ import annotations
 
 import itertools
+import select
 import socket
 import threading
+import time
+from collections.abc import Callable
 from typing import Any
 
 from blender_bridge import protocol
 
 CONNECT_TIMEOUT = 10.0
+BODY_TIMEOUT = 60.0  # s for the rest of a frame once it has started (a large mesh reply)
+POLL = 0.1  # s between looks at whether the caller cancelled
+CANCEL_GRACE = 5.0  # s a bridge has to stop an operation after a cancel frame
 
 
 class BridgeError(Exception):
     """An error value from the bridge (or about reaching it): type, message, field."""
 
-    def __init__(self, etype: str, message: str, field: str | None = None) -> None:
+    def __init__(
+        self, etype: str, message: str, field: str | None = None, stopped: bool = True
+    ) -> None:
         super().__init__(f"{etype}: {message}" + (f" (field: {field})" if field else ""))
         self.etype = etype
         self.message = message
         self.field = field
+        #: For a timeout or a cancellation: whether the bridge stopped the operation.
+        self.stopped = stopped
 
 
 class BridgeConnectionError(BridgeError):
@@ -75,35 +85,40 @@ class BridgeClient:
         args: dict[str, Any] | None = None,
         attachments: dict[str, Any] | None = None,
         timeout: float | None = None,
+        on_progress: Callable[[dict[str, Any]], None] | None = None,
+        cancelled: Callable[[], bool] | None = None,
     ) -> tuple[dict[str, Any], dict[str, Any]]:
-        """Run op on the bridge; return (result, attachments) or raise BridgeError."""
+        """Run op on the bridge; return (result, attachments) or raise BridgeError.
+
+        on_progress receives each progress payload {done, total, message} the bridge sends
+        while op runs. cancelled is polled every POLL seconds; once it returns True (or the
+        time limit passes) a cancel frame goes to the bridge, which stops op at its next check
+        and answers "cancelled" (nothing changed). If that answer does not come within
+        CANCEL_GRACE seconds, or at once when the bridge's latest progress said the work in hand
+        cannot be stopped (a render), BridgeError(etype, ..., stopped=False) says so and the
+        connection is dropped (the owner of a headless bridge then replaces it).
+        """
+        limit = timeout or self.timeout
         with self._lock:
             if self._sock is None:
                 self._sock = self._connect()
             sock = self._sock
             rid = next(self._ids)
-            sock.settimeout(timeout or self.timeout)
             try:
+                sock.settimeout(limit)
                 protocol.send(sock, {"id": rid, "op": op, "args": args or {}}, attachments)
-                frame = protocol.recv(sock)
-            except TimeoutError:
-                # The reply may still come later and would then answer the wrong call: drop
-                # the connection so the next call starts clean.
-                self._drop()
-                raise BridgeError(
-                    protocol.TIMEOUT, f"{op} took longer than {timeout or self.timeout:g} s"
-                ) from None
+                frame = self._await_reply(sock, rid, op, limit, on_progress, cancelled)
             except (OSError, protocol.ProtocolError) as exc:
                 self._drop()
                 raise BridgeConnectionError(
                     protocol.BRIDGE_CRASHED, f"connection to the bridge lost during {op}: {exc}"
                 ) from None
+            except BridgeError as exc:
+                if isinstance(exc, BridgeConnectionError) or not exc.stopped:
+                    # A reply may still come and would answer the wrong call: start clean.
+                    self._drop()
+                raise
         h = frame.header
-        if h.get("id") != rid:
-            self.close()
-            raise BridgeConnectionError(
-                protocol.PROTOCOL, f"reply id {h.get('id')} does not match request {rid}"
-            )
         if not h.get("ok"):
             err = h.get("error") or {}
             raise BridgeError(
@@ -112,6 +127,69 @@ class BridgeClient:
                 err.get("field"),
             )
         return h.get("result") or {}, frame.attachments
+
+    def _await_reply(
+        self,
+        sock: socket.socket,
+        rid: int,
+        op: str,
+        limit: float,
+        on_progress: Callable[[dict[str, Any]], None] | None,
+        cancelled: Callable[[], bool] | None,
+    ) -> protocol.Frame:
+        """Read frames until the reply to rid, forwarding progress, sending a cancel when due."""
+        deadline = time.monotonic() + limit
+        why: str | None = None  # set once a cancel has been sent: timeout or cancelled
+        grace_end = 0.0
+        stoppable = True  # what the latest progress frame said (a render is not)
+        while True:
+            now = time.monotonic()
+            if why is None:
+                if now >= deadline:
+                    why = protocol.TIMEOUT
+                elif cancelled is not None and cancelled():
+                    why = protocol.CANCELLED
+                if why is not None:
+                    protocol.send(sock, {"id": rid, "op": protocol.CANCEL_OP})
+                    grace_end = now + (CANCEL_GRACE if stoppable else 0.0)
+            if why is not None and now >= grace_end:
+                raise BridgeError(why, self._stop_text(why, op, limit, stoppable), stopped=False)
+            wait = (grace_end if why else deadline) - now
+            if why is None and cancelled is not None:
+                wait = min(wait, POLL)
+            if not select.select([sock], [], [], max(wait, 0.0))[0]:
+                continue
+            # A frame has started: the rest must follow promptly.
+            frame = protocol.recv(sock, body_timeout=BODY_TIMEOUT)
+            h = frame.header
+            if h.get("id") != rid:
+                raise BridgeConnectionError(
+                    protocol.PROTOCOL, f"reply id {h.get('id')} does not match request {rid}"
+                )
+            if "ok" not in h:
+                payload = h.get("progress")
+                if isinstance(payload, dict):
+                    stoppable = payload.get("stoppable", True) is not False
+                    if on_progress is not None:
+                        on_progress(payload)
+                continue
+            if why is not None and not h.get("ok"):
+                etype = (h.get("error") or {}).get("type")
+                if etype == protocol.CANCELLED:
+                    raise BridgeError(why, self._stop_text(why, op, limit, None), stopped=True)
+            return frame
+
+    @staticmethod
+    def _stop_text(why: str, op: str, limit: float, stoppable: bool | None) -> str:
+        """Why a call ended early: stoppable None = the bridge stopped it; True = it did not
+        stop within the grace time; False = it was in a phase Blender cannot stop (a render)."""
+        cause = f"{op} took longer than {limit:g} s" if why == protocol.TIMEOUT else (
+            f"{op} was cancelled")  # fmt: skip
+        if stoppable is None:
+            return f"{cause}; it was stopped and nothing was changed"
+        if stoppable:
+            return f"{cause}; it did not stop within {CANCEL_GRACE:g} s of being asked to"
+        return f"{cause} while Blender was rendering, which it cannot stop midway"
 
     def _drop(self) -> None:
         if self._sock is not None:

@@ -372,6 +372,7 @@ def build_coronary_tree(req: Request) -> dict[str, Any]:
         att_left, roots[sprouts], directions=(0.0, 0.0, -1.0), step=step,
         influence_radius=di, kill_distance=dk, max_iterations=iters, max_nodes=cap,
         trunk_steps=0,
+        progress=lambda it, total, n: req.progress(it, total, f"side branches: {n:,} nodes"),
     )  # fmt: skip
     n_s = len(sprouts)
     to_full = np.concatenate([sprouts, n_trunk + np.arange(len(res.nodes) - n_s)])

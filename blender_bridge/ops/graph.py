@@ -520,6 +520,7 @@ def space_colonization(req: Request) -> dict[str, Any]:
             max_nodes=max_nodes,
             trunk_steps=a.get("trunk_steps"),
             min_gap=a.get("min_gap"),
+            progress=lambda it, total, n: req.progress(it, total, f"iteration {it}: {n:,} nodes"),
         )
     grow_ms = (time.perf_counter() - t0) * 1e3
     mesh = MeshArrays(vertices=res.nodes, edges=res.edges())

@@ -11,7 +11,10 @@ from __future__ import annotations
 
 import math
 import os
+import re
 import tempfile
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from typing import Any
 
 import bpy
@@ -144,7 +147,7 @@ def render_views(req: Request) -> dict[str, Any]:
             cam_data.clip_start = max(radius * 1e-3, 1e-4)
             cam_data.clip_end = placement["clip_end"]
             tmp.camera = cam
-            req.out_attachments[f"view_{view}"] = _render_png(tmp)
+            req.out_attachments[f"view_{view}"] = _render_view(req, tmp, len(cameras), views)
             cameras.append(placement)
     finally:
         bpy.data.scenes.remove(tmp)
@@ -203,6 +206,47 @@ def _add_lights(scene: bpy.types.Scene, centre: np.ndarray, radius: float, made:
     obj.matrix_world = camera_matrix(
         centre + np.array([1.0, -2.0, 3.0]) * radius, centre, np.array([0, 0, 1.0])
     )
+
+
+def _render_view(req: Request, scene: bpy.types.Scene, k: int, views: list[str]) -> bytes:
+    """Render view k of views, with progress per view and per Cycles sample. The render itself
+    cannot be stopped midway (channel.py): its progress says stoppable=False; a cancel is
+    honoured before and after it."""
+    n, view = len(views), views[k]
+    req.progress(k, n, f"rendering {view} ({k + 1} of {n})")
+    req.report(k, n, f"rendering {view}", stoppable=False)
+
+    def per_sample(s: int, total: int) -> None:
+        req.report(k + s / total, n, f"rendering {view}: sample {s}/{total}", stoppable=False)
+
+    with _sample_progress(per_sample):
+        png = _render_png(scene)
+    req.report(k + 1, n, f"rendered {view}")
+    req.check_cancelled()
+    return png
+
+
+_SAMPLE = re.compile(r"Sample (\d+)/(\d+)")
+
+
+@contextmanager
+def _sample_progress(report: Callable[[int, int], None]) -> Iterator[None]:
+    """Call report(sample, samples) from Cycles' render statistics while a render runs.
+
+    Blender calls render_stats handlers from its render threads with lines such as
+    "Mem: 5M | Sample 12/64" (measured with the bpy 5.2 wheel); Workbench sends none.
+    """
+
+    def handler(stats: str, *_: object) -> None:
+        m = _SAMPLE.search(stats) if isinstance(stats, str) else None
+        if m and int(m.group(2)) > 0:
+            report(int(m.group(1)), int(m.group(2)))
+
+    bpy.app.handlers.render_stats.append(handler)
+    try:
+        yield
+    finally:
+        bpy.app.handlers.render_stats.remove(handler)
 
 
 def _render_png(scene: bpy.types.Scene) -> bytes:

@@ -400,6 +400,8 @@ def differential_growth(req: Request) -> dict[str, Any]:
     timed_out = [False]
 
     def progress(it: int, total: int, n: int) -> bool:
+        # Live progress to the client, and its cancel (raises: the call changes nothing).
+        req.progress(it, total, f"iteration {it}/{total}: {n:,} vertices")
         if time.perf_counter() > deadline:
             timed_out[0] = True
             return False

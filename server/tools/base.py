@@ -39,32 +39,83 @@ class Output:
 
 @dataclass
 class ToolEnv:
-    """What handlers may use: the bridge, the settings and (for progress) the MCP context."""
+    """What handlers may use: the bridge, the settings and (for progress) the MCP context.
+
+    Progress: a handler may announce its own steps (`progress(k, n)`); the bridge's progress
+    frames of the call made during step k then advance the client's bar from k toward k + 1
+    (without steps they are passed on as they are). MCP requires progress to increase, so a
+    value not above the last one sent is dropped. Cancellation: a bridge call polls whether
+    the client cancelled this tool call and, if so, asks the bridge to stop the operation.
+    """
 
     bridge: Bridge
     settings: Settings
     ctx: Context | None = None
     timeout: float | None = None
+    _step: tuple[float, float | None] | None = None
+    _sent: float = -1.0
 
     def call(
         self, op: str, args: dict[str, Any] | None = None, attachments: dict[str, Any] | None = None
     ) -> tuple[dict[str, Any], dict[str, Any]]:
-        """A bridge call under this tool's time limit (its default, capped by BP_CALL_TIMEOUT)."""
-        return self.bridge.call(op, args, attachments, timeout=self.timeout)
+        """A bridge call under this tool's time limit (its default, capped by BP_CALL_TIMEOUT),
+        with the bridge's progress passed on and the client's cancellation passed down."""
+        live = self.ctx is not None
+        return self.bridge.call(
+            op, args, attachments, timeout=self.timeout,
+            on_progress=self._bridge_progress if live else None,
+            cancelled=self.cancelled if live else None,
+        )  # fmt: skip
 
     def progress(self, done: float, total: float | None = None, message: str | None = None) -> None:
-        """Send a progress notification (done of total steps) to the client, if it asked for
-        them. Handlers run in a worker thread: the notification goes through the event loop."""
-        if self.ctx is None:
+        """Announce the handler's own step: done of total (a notification to the client if it
+        asked for them)."""
+        self._step = (done, total)
+        self._send(done, total, message)
+
+    def _bridge_progress(self, payload: dict[str, Any]) -> None:
+        done, total = payload.get("done"), payload.get("total")
+        message = payload.get("message")
+        if not isinstance(done, (int, float)):
             return
+        total = total if isinstance(total, (int, float)) and total > 0 else None
+        message = message if isinstance(message, str) else None
+        if self._step is not None and self._step[1]:
+            k, n = self._step
+            frac = min(max(done / total, 0.0), 0.999) if total else 0.0
+            self._send(k + frac, n, message)
+        else:
+            self._send(done, total, message)
+
+    def _send(self, done: float, total: float | None, message: str | None) -> None:
+        if self.ctx is None or done <= self._sent:
+            return
+        self._sent = done
+        # Handlers run in a worker thread: the notification goes through the event loop.
         try:
             anyio.from_thread.run(self.ctx.report_progress, done, total, message)
         except anyio.NoEventLoopError:  # called outside a tool's worker thread (a direct call)
             pass
+        except Exception:  # a client gone meanwhile: progress is best effort
+            log.debug("progress notification not sent", exc_info=True)
+
+    def cancelled(self) -> bool:
+        """Whether the client cancelled this call (or its time ran out on the client's side)."""
+        if self.ctx is None:
+            return False
+        try:
+            anyio.from_thread.check_cancelled()
+        except anyio.NoEventLoopError:
+            return False
+        except BaseException as exc:  # the backend's cancellation exception
+            if isinstance(exc, (KeyboardInterrupt, SystemExit)):
+                raise
+            return True
+        return False
 
     def check_cancelled(self) -> None:
-        """Raise the cancellation if the client cancelled this call; long handlers call it
-        between steps (a bridge call already running finishes: the bridge cannot be stopped)."""
+        """Raise the cancellation if the client cancelled this call; handlers with several
+        steps call it between them (a bridge call in progress is stopped by the bridge)."""
         if self.ctx is None:
             return
         try:

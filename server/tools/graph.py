@@ -395,7 +395,8 @@ def space_colonization(env: ToolEnv, args: ColonizeArgs) -> Output:
     run out or growth stalls (a child landing on an existing node is skipped). The tree is an
     edge mesh; point attributes bp_parent (-1 for roots), bp_root and bp_born (iteration)
     keep its structure for sweep_graph. Reports nodes, branches, depth, attractors left and
-    why it stopped.
+    why it stopped. Sends a progress notification per iteration; cancelling the call stops it
+    at the next iteration and changes nothing.
     """
     payload = args.model_dump()
     payload["roots"] = [

@@ -63,6 +63,8 @@ def render_preview(env: ToolEnv, args: RenderPreviewArgs) -> Output:
 
     Returns the PNG as image content (kept well under MCP's 1 MB message limit) plus the
     cameras used. Workbench by default; Cycles on request. The scene is not modified.
+    Progress notifications per view and, with Cycles, per sample; cancelling the call stops the
+    render within about a second.
     """
     views = SHEET if args.view == "sheet" else [args.view]
     per_view = args.size // 2 if args.view == "sheet" else args.size

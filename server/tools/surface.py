@@ -219,14 +219,16 @@ def differential_growth(env: ToolEnv, args: DifferentialGrowthArgs) -> Output:
     coral edges): springs toward growing rest lengths, repulsion between non-neighbours, long
     edges split, so length/area grows while edge lengths stay bounded (recipes.growth).
 
-    Writes a NEW object in world space (unless replace_target). Long runs stop at max_seconds
-    (capped by the server's call timeout) and report the iterations done. The result reports
+    Writes a NEW object in world space (unless replace_target). Sends a progress notification
+    per iteration (a few a second) when the client asks for them; cancelling the call stops the
+    growth at the next iteration and changes nothing. Long runs stop at max_seconds (capped by
+    the server's call timeout) and keep what has grown, reporting the iterations done. The result reports
     vertices, edge length min/max, area (surface) or length (curve) growth and a NaN check.
     """
     budget = max(1.0, (env.timeout or 300.0) - 20.0)
     payload = args.model_dump()
     payload["max_seconds"] = min(args.max_seconds, budget)
-    env.progress(0, args.iterations, "growing")
+    # The bridge reports every iteration (iteration of iterations) while it grows.
     res, _ = env.call("differential_growth", payload)
     out = GrowthResult.model_validate(res)
     g = out.growth

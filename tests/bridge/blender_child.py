@@ -202,7 +202,7 @@ def timer_scenario(out: dict[str, Any]) -> None:
         return r
 
     out.update(drive(host, client))
-    out["hooks"] = hooks
+    out["hooks"] = list(hooks)
     out["requests"] = host.requests
     # Let the host notice the closed connection.
     for _ in range(20):
@@ -238,6 +238,31 @@ def timer_scenario(out: dict[str, Any]) -> None:
 
     out["edit_mode"] = drive(host, in_edit_mode)
     bpy.ops.object.mode_set(mode="OBJECT")
+
+    def progress_and_cancel() -> dict[str, Any]:
+        # The timer host has no thread of its own: the operation itself writes its progress
+        # frames and reads the cancel frame between iterations (gui.ConnChannel).
+        c = BridgeClient("127.0.0.1", port, token)
+        frames: list[dict[str, Any]] = []
+        c.call("differential_growth", {"preset": "disc", "iterations": 60, "name": "Grown"},
+               on_progress=frames.append)  # fmt: skip
+        r: dict[str, Any] = {"frames": [[f["done"], f["total"]] for f in frames]}
+        before = sorted(o.name for o in bpy.context.scene.objects)
+        t0 = time.monotonic()
+        try:
+            c.call("differential_growth",
+                   {"preset": "disc", "iterations": 10_000, "max_seconds": 600},
+                   cancelled=lambda: time.monotonic() - t0 > 1.0)  # fmt: skip
+            r["cancel"] = "finished"
+        except BridgeError as exc:
+            r["cancel"] = [exc.etype, exc.stopped]
+        r["cancel_seconds"] = time.monotonic() - t0
+        r["unchanged"] = before == sorted(o.name for o in bpy.context.scene.objects)
+        r["ping"] = c.call("ping")[0]["pong"]
+        c.close()
+        return r
+
+    out["progress"] = drive(host, progress_and_cancel)
     host.close()
     out["poll_after_close"] = host.poll()
     out["timer_registered_after_close"] = host.timer_registered()

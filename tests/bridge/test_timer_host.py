@@ -118,3 +118,11 @@ def test_the_gui_host_refuses_shutdown_and_headless_viewport_screenshots(seen) -
 def test_clients_are_counted_and_closing_unregisters_the_timer(seen) -> None:
     assert seen["clients_while_connected"] == 1 and seen["clients_after"] == 0
     assert seen["poll_after_close"] is None and seen["timer_registered_after_close"] is False
+
+
+def test_progress_frames_and_a_cancel_frame_work_in_the_timer_host(seen) -> None:
+    p = seen["progress"]
+    done = [d for d, _ in p["frames"]]
+    assert len(done) >= 2 and done == sorted(done) and p["frames"][-1] == [60, 60]
+    assert p["cancel"] == ["cancelled", True] and p["cancel_seconds"] < 4.0
+    assert p["unchanged"] and p["ping"] is True
