@@ -352,7 +352,7 @@ def _split_surface(
     """One round of independent longest-edge bisections (module docstring).
 
     Returns None when nothing is split, else (X, F, E, FE, faces_per_edge, rest, extra,
-    splits, short): the new edges' rest lengths are carried by key (unchanged edges keep
+    splits, short, changed faces): the new edges' rest lengths are carried by key (unchanged edges keep
     theirs, halves get half, the new median gets its length clipped to min_length..s).
     """
     ln = np.linalg.norm(X[E[:, 1]] - X[E[:, 0]], axis=1)
@@ -389,6 +389,7 @@ def _split_surface(
     a, b, c = rot[:, 0], rot[:, 1], rot[:, 2]
     F = F.copy()
     F[faces] = np.stack([a, m, c], axis=1)
+    changed = np.concatenate([faces, len(F) + np.arange(len(faces))])
     F = np.concatenate([F, np.stack([m, b, c], axis=1)])
     median = np.linalg.norm(X[m] - X[c], axis=1)
     short = int((median < lo).sum())
@@ -409,7 +410,7 @@ def _split_surface(
     order = np.argsort(keys, kind="stable")
     keys, vals = keys[order], vals[order]
     pos = np.searchsorted(keys, E2[:, 0] * n2 + E2[:, 1])
-    return X, F, E2, FE2, count2, vals[pos], extra, len(idx), short
+    return X, F, E2, FE2, count2, vals[pos], extra, len(idx), short, changed
 
 
 def _flip_surface(
@@ -421,6 +422,7 @@ def _flip_surface(
     rest: np.ndarray,
     s: float,
     lo: float,
+    consider: np.ndarray | None = None,
 ) -> tuple[Any, ...] | None:
     """One round of independent Delaunay edge flips (Botsch & Kobbelt 2004 remeshing).
 
@@ -429,18 +431,30 @@ def _flip_surface(
     does not exist yet, its length is within min_length..s, and neither new triangle turns
     against the old ones (no fold). Flipped edges form an independent set (the worst edge of
     every face around it), so no triangle takes part in two flips. Winding is kept:
-    (u, q, p), (q, v, p). Returns None when nothing flips, else (F, E, FE, count, rest, flips).
+    (u, q, p), (q, v, p). consider: indices of the only edges to test (None: all); the
+    geometric tests are the cost, and after a round only edges of the faces it changed can
+    newly qualify. Returns None when nothing flips, else (F, E, FE, count, rest, flips,
+    changed faces).
     """
     ne = len(E)
-    inner = np.flatnonzero(count == 2)
+    interior = count == 2
+    if consider is not None:
+        only = np.zeros(ne, bool)
+        only[consider] = True
+        interior &= only
+    inner = np.flatnonzero(interior)
     if len(inner) == 0:
         return None
-    # the two faces of every interior edge, and the local slot of the edge in each
+    # the two faces of every interior edge, and the local slot of the edge in each: its
+    # first and last corner slot (linear, no sort)
     flat = FE.ravel()
-    order = np.argsort(flat, kind="stable")
-    starts = np.searchsorted(flat[order], inner)
-    f1, f2 = order[starts] // 3, order[starts + 1] // 3
-    k1, k2 = order[starts] % 3, order[starts + 1] % 3
+    slots = np.arange(len(flat), dtype=np.int64)
+    first = np.full(ne, len(flat), np.int64)
+    last = np.full(ne, -1, np.int64)
+    np.minimum.at(first, flat, slots)
+    np.maximum.at(last, flat, slots)
+    f1, f2 = first[inner] // 3, last[inner] // 3
+    k1, k2 = first[inner] % 3, last[inner] % 3
     u = F[f1, k1]
     v = F[f1, (k1 + 1) % 3]
     p = F[f1, (k1 + 2) % 3]
@@ -470,18 +484,21 @@ def _flip_surface(
     )
     n = np.int64(len(X))
     if cand.any():
-        lo_pq, hi_pq = np.minimum(p, q), np.maximum(p, q)
-        exists = np.isin(lo_pq * n + hi_pq, E[:, 0] * n + E[:, 1])
+        # edge keys are sorted (edge_topology): a binary search says whether p-q exists
+        ekeys = E[:, 0] * n + E[:, 1]
+        pq = np.minimum(p[cand], q[cand]) * n + np.maximum(p[cand], q[cand])
+        at = np.minimum(np.searchsorted(ekeys, pq), ne - 1)
+        exists = np.zeros(len(cand), bool)
+        exists[cand] = ekeys[at] == pq
         cand &= ~exists
     if not cand.any():
         return None
-    score = np.full(ne, -np.inf)
-    score[inner[cand]] = excess[cand]
-    rank = np.empty(ne, np.int64)
-    rank[np.lexsort((np.arange(ne), score))] = np.arange(ne)
-    best = np.max(rank[FE], axis=1)  # per face
+    # rank the candidates by (excess, edge index); every other edge ranks below them (-1)
     c = np.flatnonzero(cand)
     e = inner[c]
+    rank = np.full(ne, -1, np.int64)
+    rank[e[np.lexsort((e, excess[c]))]] = np.arange(len(c))
+    best = np.max(rank[FE], axis=1)  # per face
     ok = (rank[e] == best[f1[c]]) & (rank[e] == best[f2[c]])
     c = c[ok]
     if len(c) == 0:
@@ -500,16 +517,24 @@ def _flip_surface(
     E2, FE2, count2 = edge_topology(F, len(X))
     o = np.argsort(keys, kind="stable")
     pos = np.searchsorted(keys[o], E2[:, 0] * n + E2[:, 1])
-    return F, E2, FE2, count2, vals[o][pos], len(c)
+    return F, E2, FE2, count2, vals[o][pos], len(c), np.concatenate([f1[c], f2[c]])
 
 
-def _flips(X, F, E, FE, count, rest, s, lo, stats):  # type: ignore[no-untyped-def]
-    """Up to _FLIP_ROUNDS rounds of :func:`_flip_surface`; counts flips in stats."""
+def _flips(X, F, E, FE, count, rest, s, lo, stats, faces=None):  # type: ignore[no-untyped-def]
+    """Up to _FLIP_ROUNDS rounds of :func:`_flip_surface`; counts flips in stats.
+
+    faces: the only faces whose edges the first round tests (None: every edge; after the
+    vertices moved, any edge may qualify). Each later round tests only the edges of the faces
+    the round before changed.
+    """
     for _ in range(_FLIP_ROUNDS):
-        fl = _flip_surface(X, F, E, FE, count, rest, s, lo)
+        consider = None if faces is None else np.unique(FE[faces].ravel())
+        if consider is not None and len(consider) == 0:
+            break
+        fl = _flip_surface(X, F, E, FE, count, rest, s, lo, consider)
         if fl is None:
             break
-        F, E, FE, count, rest, k = fl
+        F, E, FE, count, rest, k, faces = fl
         stats["flips"] += k
         stats["_flipped"] = True
     return F, E, FE, count, rest
@@ -636,20 +661,35 @@ def grow_surface(
         if split:
             F, E, FE, count, rest = _flips(X, F, E, FE, count, rest, s, lo, stats)
             topo_changed = stats.pop("_flipped", False)
+            split_faces = []  # face indices stay valid: splits rewrite in place and append
             for _ in range(_MAX_SPLIT_ROUNDS):
                 room = opts["max_vertices"] - len(X)
                 res = _split_surface(X, F, E, FE, rest, [vel, w, factor], s, lo, room)
                 if res is None:
                     break
-                X, F, E, FE, count, rest, (vel, w, factor), k, short = res
+                X, F, E, FE, count, rest, (vel, w, factor), k, short, changed = res
+                split_faces.append(changed)
                 stats["splits"] += k
                 stats["short_splits"] += short
                 topo_changed = True
                 if len(X) >= opts["max_vertices"]:
                     reason = "max_vertices"
                     break
-            F, E, FE, count, rest = _flips(X, F, E, FE, count, rest, s, lo, stats)
-            topo_changed = topo_changed or stats.pop("_flipped", False)
+            if split_faces:
+                # Nothing moved since the flips above: only the split faces' edges can qualify.
+                F, E, FE, count, rest = _flips(
+                    X,
+                    F,
+                    E,
+                    FE,
+                    count,
+                    rest,
+                    s,
+                    lo,
+                    stats,
+                    faces=np.unique(np.concatenate(split_faces)),
+                )
+                topo_changed = topo_changed or stats.pop("_flipped", False)
         done = it
         if reason == "max_vertices":
             break

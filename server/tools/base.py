@@ -96,7 +96,10 @@ class ToolEnv:
             anyio.from_thread.run(self.ctx.report_progress, done, total, message)
         except anyio.NoEventLoopError:  # called outside a tool's worker thread (a direct call)
             pass
-        except Exception:  # a client gone meanwhile: progress is best effort
+        except BaseException as exc:  # a client gone or the call cancelled: best effort, and
+            # never out of a bridge read (the cancel is seen by `cancelled` and sent properly)
+            if isinstance(exc, (KeyboardInterrupt, SystemExit)):
+                raise
             log.debug("progress notification not sent", exc_info=True)
 
     def cancelled(self) -> bool:

@@ -657,6 +657,25 @@ def test_http_cli_builds_a_vessel_and_renders_a_preview(tmp_path: Path) -> None:
                 im = np.asarray(Image.open(io.BytesIO(png)).convert("L"), dtype=float)
                 assert im.shape == (256, 256) and im.std() > 5
 
+                # Progress notifications arrive over HTTP, and an abandoned call is cancelled
+                # (the client sends notifications/cancelled; the growth stops at once).
+                seen: list[float] = []
+
+                async def on_progress(p: float, total: float | None, msg: str | None) -> None:
+                    seen.append(p)
+
+                r = await c.call_tool("differential_growth", {"preset": "disc", "iterations": 80},
+                                      progress_callback=on_progress)  # fmt: skip
+                assert not r.is_error and len(seen) >= 2 and seen[-1] == 80
+                with anyio.move_on_after(1.5) as scope:
+                    await c.call_tool("differential_growth", {"preset": "disc",
+                                      "iterations": 10_000, "max_seconds": 600})  # fmt: skip
+                assert scope.cancelled_caught
+                t0 = time.monotonic()
+                info = await c.call_tool("scene_info", {})
+                assert time.monotonic() - t0 < 5.0
+                assert len(info.structured_content["objects"]) == 2  # V and the first growth
+
         anyio.run(flow)
         assert token not in (tmp_path / "logs" / "server.log").read_text()  # never logged
     finally:
