@@ -9,7 +9,8 @@ dispatch table, and writes replies without blocking. One request runs at a time,
 order; each successful mutating call becomes one undo step named after the tool. While a
 request runs, its operation's progress frames are written to its connection, and between the
 operation's iterations the connection is read for a cancel frame (`ConnChannel`): there is no
-other thread to do it, so a render here is cancelled between views, not inside one.
+other thread to do it, so a render here is cancelled between views, not inside one (its
+per-sample progress still goes out, written from Blender's render threads).
 
 The rest of the module is the interface: add-on preferences (address, port, output folder,
 start with Blender), a View3D sidebar panel "Procedural" that starts and stops the bridge and
@@ -136,20 +137,25 @@ class _Conn:
 
 class ConnChannel(Channel):
     """A running request's channel in the timer host: writes its progress frames to the
-    connection and reads the connection for its cancel frame, on the main thread only."""
+    connection, and reads the connection for its cancel frame (main thread only).
+
+    Progress may also come from Blender's render threads (Cycles samples) while the main
+    thread is inside the render and leaves the connection alone; a lock keeps those writers
+    apart. Once the operation returns, only the main thread touches the connection again.
+    """
 
     def __init__(self, host: TimerHost, conn: _Conn, request_id: Any) -> None:
         super().__init__()
         self.host, self.conn, self.rid = host, conn, request_id
+        self._lock = threading.Lock()
 
     def send(self, payload: dict[str, Any]) -> None:
-        if threading.current_thread() is not threading.main_thread():
-            return  # a render thread: the socket is the main thread's
-        self.host._queue(self.conn, {"id": self.rid, "progress": payload}, {})
-        try:
-            self.host._flush(self.conn)
-        except OSError:
-            self.cancel.cancel("the client's connection broke")
+        with self._lock:
+            self.host._queue(self.conn, {"id": self.rid, "progress": payload}, {})
+            try:
+                self.host._flush(self.conn)
+            except OSError:
+                self.cancel.cancel("the client's connection broke")
 
     def poll(self) -> None:
         conn = self.conn

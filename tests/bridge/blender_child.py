@@ -247,6 +247,10 @@ def timer_scenario(out: dict[str, Any]) -> None:
         c.call("differential_growth", {"preset": "disc", "iterations": 60, "name": "Grown"},
                on_progress=frames.append)  # fmt: skip
         r: dict[str, Any] = {"frames": [[f["done"], f["total"]] for f in frames]}
+        shots: list[dict[str, Any]] = []  # Cycles samples come from Blender's render threads
+        c.call("render_views", {"engine": "cycles", "samples": 16, "size": 96},
+               on_progress=shots.append)  # fmt: skip
+        r["render_messages"] = [f["message"] for f in shots]
         before = sorted(o.name for o in bpy.context.scene.objects)
         t0 = time.monotonic()
         try:

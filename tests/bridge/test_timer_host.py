@@ -126,3 +126,4 @@ def test_progress_frames_and_a_cancel_frame_work_in_the_timer_host(seen) -> None
     assert len(done) >= 2 and done == sorted(done) and p["frames"][-1] == [60, 60]
     assert p["cancel"] == ["cancelled", True] and p["cancel_seconds"] < 4.0
     assert p["unchanged"] and p["ping"] is True
+    assert any("sample" in m for m in p["render_messages"]), p["render_messages"]
