@@ -696,6 +696,7 @@ def cutaway_preview(req: Request) -> dict[str, Any]:
             attachments={},
             settings=req.settings,
             out_attachments=req.out_attachments,
+            channel=req.channel,  # the render's progress and cancel are this call's
         )
         res = render_views(sub)
     finally:

@@ -89,7 +89,9 @@ def edit_object(req: Request) -> dict[str, Any]:
     old_name = obj.name
     before_objects = {o.as_pointer() for o in bpy.data.objects}
     before_materials = {m.as_pointer() for m in bpy.data.materials}
-    sub = Request(op=tool, args=new_args, attachments={}, settings=req.settings)
+    sub = Request(
+        op=tool, args=new_args, attachments={}, settings=req.settings, channel=req.channel
+    )
     # The rebuild must not find the object it replaces: a tool that changes an existing object
     # (rather than building one) then fails with not_found instead of modifying it in place,
     # and a builder whose requested name is this object's gets that name free.
