@@ -170,6 +170,8 @@ class BridgeClient:
                 payload = h.get("progress")
                 if isinstance(payload, dict):
                     stoppable = payload.get("stoppable", True) is not False
+                    if why is not None and not stoppable:
+                        grace_end = 0.0  # asked to stop, and it has just entered a render
                     if on_progress is not None:
                         on_progress(payload)
                 continue
