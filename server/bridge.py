@@ -219,12 +219,8 @@ class Bridge:
                 self.client = None
                 died = self.process is not None and not self.process.alive(grace=2.0)
             if died:
-                self.restarts += 1
                 log.warning("bridge died during %s; restarting", op)
-                try:
-                    self._ensure()
-                except BridgeError as start_exc:
-                    log.error("bridge restart failed: %s", start_exc)
+                self._restart()
                 raise BridgeError(
                     protocol.BRIDGE_CRASHED,
                     f"the headless Blender crashed during {op}; it has been restarted: "
@@ -239,11 +235,8 @@ class Bridge:
                 with self._lock:
                     self.process.stop()
                     self.client = None
-                self.restarts += 1
-                try:
-                    self._ensure()
-                except BridgeError as start_exc:
-                    log.error("bridge restart after timeout failed: %s", start_exc)
+                log.warning("%s did not stop (%s); replacing the bridge", op, exc.etype)
+                self._restart()
                 raise BridgeError(
                     exc.etype,
                     f"{exc.message}; the bridge was restarted: {self._restored_text()}",
@@ -257,6 +250,15 @@ class Bridge:
                     stopped=False,
                 ) from None
             raise
+
+    def _restart(self) -> None:
+        """Start a fresh child (it reopens the journal); a failed start is logged, and the
+        next call tries again."""
+        self.restarts += 1
+        try:
+            self._ensure()
+        except BridgeError as start_exc:
+            log.error("bridge restart failed: %s", start_exc)
 
     def _restored_text(self) -> str:
         n = self.process.restored if self.process is not None else -1

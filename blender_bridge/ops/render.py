@@ -10,9 +10,7 @@ temporary is removed afterwards, also when the render fails.
 from __future__ import annotations
 
 import math
-import os
 import re
-import tempfile
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from typing import Any
@@ -24,6 +22,7 @@ from mathutils import Matrix
 from .. import protocol
 from ..dispatch import OpError, Request, operation
 from ..scene import objects_named
+from ..tempfiles import written_bytes
 
 # Where each view's camera sits, as a direction from the target's centre, and its up vector.
 VIEWS: dict[str, tuple[tuple[float, float, float], tuple[float, float, float], bool]] = {
@@ -250,18 +249,11 @@ def _sample_progress(report: Callable[[int, int], None]) -> Iterator[None]:
 
 
 def _render_png(scene: bpy.types.Scene) -> bytes:
-    fd, path = tempfile.mkstemp(suffix=".png", prefix="bp_render_")
-    os.close(fd)
-    try:
+    def write(path: str) -> None:
         scene.render.filepath = path
         bpy.ops.render.render(write_still=True, scene=scene.name)
-        with open(path, "rb") as f:
-            data = f.read()
-    finally:
-        try:
-            os.remove(path)
-        except OSError:
-            pass
+
+    data, _ = written_bytes(write, ".png", "bp_render_")
     if not data.startswith(b"\x89PNG"):
         raise OpError(protocol.BLENDER_ERROR, "the render produced no PNG")
     return data

@@ -9,14 +9,13 @@ an error value that points to render_views / render_preview instead.
 
 from __future__ import annotations
 
-import os
-import tempfile
 from typing import Any
 
 import bpy
 
 from .. import protocol
 from ..dispatch import OpError, Request, operation
+from ..tempfiles import written_bytes
 
 
 def _largest_view3d() -> tuple[Any, Any, Any] | None:
@@ -68,20 +67,14 @@ def viewport_screenshot(req: Request) -> dict[str, Any]:
     if found is None:
         raise OpError(protocol.UNSUPPORTED, "no 3D Viewport is open in any Blender window")
     window, area, region = found
-    fd, path = tempfile.mkstemp(suffix=".png", prefix="bp_viewport_")
-    os.close(fd)
-    try:
+
+    def write(path: str) -> set[str]:
         with bpy.context.temp_override(
             window=window, screen=window.screen, area=area, region=region
         ):
-            status = bpy.ops.screen.screenshot_area(filepath=path)
-        with open(path, "rb") as f:
-            data = f.read()
-    finally:
-        try:
-            os.remove(path)
-        except OSError:
-            pass
+            return bpy.ops.screen.screenshot_area(filepath=path)
+
+    data, status = written_bytes(write, ".png", "bp_viewport_")
     if "FINISHED" not in status or not data.startswith(b"\x89PNG"):
         raise OpError(protocol.BLENDER_ERROR, f"the screenshot failed ({sorted(status)})")
     req.out_attachments["image"] = data
