@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import importlib
 import logging
+import os
 import pkgutil
 import threading
 import time
@@ -24,11 +25,15 @@ from pathlib import Path
 from typing import Any
 
 import bpy
+from pydantic import BaseModel, ValidationError
 
+from recipes import checks
 from recipes.errors import InvalidInput, LimitExceeded
 
 from . import protocol
 from .channel import Channel
+from .contracts.arrays import join_attachments
+from .contracts.base import describe_validation_error
 
 log = logging.getLogger(__name__)
 
@@ -52,9 +57,17 @@ class Settings:
     """Per-host settings every operation may read."""
 
     out_dir: Path = field(default_factory=lambda: Path("out").resolve())
+    #: Further folders files may be read from (BP_IMPORT_DIR, os.pathsep-separated).
+    import_dirs: list[Path] = field(default_factory=lambda: import_dirs_from_env())
     max_vertices: int = 5_000_000
     version: str = "0.1.0"
     allow_code: bool = False  # execute_code runs arbitrary Python: only with --allow-code
+
+
+def import_dirs_from_env() -> list[Path]:
+    """BP_IMPORT_DIR: folders (os.pathsep-separated) a tool may read input files from."""
+    raw = os.environ.get("BP_IMPORT_DIR", "")
+    return [Path(p).expanduser().resolve() for p in raw.split(os.pathsep) if p.strip()]
 
 
 #: Seconds between two progress frames at most once the first is sent: an operation may
@@ -73,12 +86,45 @@ class Request:
     settings: Settings
     out_attachments: dict[str, Any] = field(default_factory=dict)
     channel: Channel = field(default_factory=Channel)
+    #: The arguments validated by the operation's contract (None for an operation without one).
+    params: Any = None
     _last_progress: float = -1.0
     _stoppable: bool = True
 
     def recipe(self) -> dict[str, Any]:
-        """How an object this request creates was made: tool, arguments, project version."""
-        return {"tool": self.op, "args": self.args, "version": self.settings.version}
+        """How an object this request creates was made: tool, arguments, project version.
+
+        Arguments are the validated contract's, in JSON form; an array larger than a few
+        rows is kept once under the output directory and recorded by reference (file, shape,
+        digest), so the recipe stays small and edit_object re-runs it exactly."""
+        args = self.args
+        if isinstance(self.params, BaseModel):
+            args = self.params.model_dump(mode="json", context={"store": self.settings.out_dir})
+        return {"tool": self.op, "args": args, "version": self.settings.version}
+
+    @property
+    def vertex_cap(self) -> int:
+        """The call's vertex cap: its max_vertices argument, never above the host's setting."""
+        asked = getattr(self.params, "max_vertices", None)
+        if asked is None and self.params is None:
+            asked = self.args.get("max_vertices")
+        if asked is None:
+            return self.settings.max_vertices
+        return checks.integer(asked, "max_vertices", 1, self.settings.max_vertices)
+
+    @property
+    def roots(self) -> list[Path]:
+        """Folders a file argument may name: the output directory, then the import ones."""
+        return [self.settings.out_dir, *self.settings.import_dirs]
+
+    def validate(self, model: type[BaseModel], args: dict[str, Any], prefix: str = "") -> Any:
+        """args validated by a contract (files under `roots` read), or InvalidInput naming the
+        first bad field (prefixed, e.g. "changes.")."""
+        try:
+            return model.model_validate(args, context={"roots": self.roots})
+        except ValidationError as exc:
+            message, fname = describe_validation_error(exc, prefix)
+            raise InvalidInput(fname or "args", message) from None
 
     def report(
         self,
@@ -121,20 +167,23 @@ class Operation:
     func: Callable[[Request], dict[str, Any]]
     mutating: bool
     doc: str
+    #: The argument contract every request is validated by before the operation runs.
+    args: type[BaseModel] | None = None
 
 
 REGISTRY: dict[str, Operation] = {}
 
 
 def operation(
-    name: str, mutating: bool = False
+    name: str, mutating: bool = False, args: type[BaseModel] | None = None
 ) -> Callable[[Callable[[Request], dict[str, Any]]], Callable[[Request], dict[str, Any]]]:
-    """Register an operation. Mutating ones run inside a rollback transaction."""
+    """Register an operation. Mutating ones run inside a rollback transaction; with `args`
+    (its contract) each request is validated first and the operation reads `req.params`."""
 
     def deco(func: Callable[[Request], dict[str, Any]]) -> Callable[[Request], dict[str, Any]]:
         if name in REGISTRY:
             raise RuntimeError(f"operation {name!r} registered twice")
-        REGISTRY[name] = Operation(name, func, mutating, (func.__doc__ or "").strip())
+        REGISTRY[name] = Operation(name, func, mutating, (func.__doc__ or "").strip(), args)
         return func
 
     return deco
@@ -229,6 +278,7 @@ def handle(
     t0 = time.perf_counter()
     try:
         req.check_cancelled()
+        prepare(req, op)
         result = op.func(req)
     except Exception as exc:
         if txn is not None:
@@ -242,6 +292,20 @@ def handle(
         except Exception:  # the change is made and stays: a failed hook must not fail the call
             log.exception("after_mutation hook failed for %s", name)
     return {"id": rid, "ok": True, "result": result}, req.out_attachments
+
+
+def prepare(req: Request, op: Operation) -> None:
+    """Validate a request by its operation's contract: arrays sent as attachments back in
+    place, files read, every rule checked before any work (InvalidInput otherwise)."""
+    if op.args is None:
+        return
+    try:
+        args = join_attachments(req.args, req.attachments)
+    except KeyError as exc:
+        raise InvalidInput(
+            "args", f"names attachment {exc} that the request does not carry"
+        ) from None
+    req.params = req.validate(op.args, args)
 
 
 def _error_reply(rid: Any, name: str, exc: Exception) -> dict[str, Any]:

@@ -11,14 +11,15 @@ from typing import Any
 from mcp.server.auth.provider import OAuthAuthorizationServerProvider, TokenVerifier
 from mcp.server.auth.settings import AuthSettings
 from mcp.server.mcpserver import MCPServer
+from mcp.types import ToolAnnotations
 
 from recipes import __version__
 
-from . import tools
+from . import schema, tools
 from .bridge import Bridge
 from .config import Settings
 from .guidance import register_guidance
-from .tools.base import TOOLS, make_function
+from .tools.base import TOOLS, ToolSpec, listed_schema, make_function
 from .tools.code import CODE_TOOL
 
 INSTRUCTIONS = """\
@@ -33,6 +34,41 @@ def load_tools() -> None:
     """Import every module in server/tools so each declares its tools."""
     for info in pkgutil.iter_modules(tools.__path__):
         importlib.import_module(f"{tools.__name__}.{info.name}")
+
+
+def selected_tools(settings: Settings) -> list[ToolSpec]:
+    """The tools this server lists: every group, or those named by --tools / BP_TOOLS.
+    execute_blender_code only when enabled (BP_ALLOW_CODE=1, --allow-code)."""
+    load_tools()
+    known = {spec.group for spec in TOOLS.values()}
+    wanted = settings.tool_groups
+    if wanted is not None and (unknown := set(wanted) - known - {"all"}):
+        raise ValueError(
+            f"unknown tool group(s) {', '.join(sorted(unknown))}; groups: {', '.join(sorted(known))}"
+        )
+    return [
+        spec
+        for spec in TOOLS.values()
+        if (spec.name != CODE_TOOL or settings.allow_code)
+        and (wanted is None or "all" in wanted or spec.group in wanted)
+    ]
+
+
+def listed_description(doc: str) -> str:
+    """The first paragraph of a tool's docstring; the rest is in its tool:// resource."""
+    return doc.split("\n\n", 1)[0].replace("\n", " ").strip()
+
+
+def listed_annotations(spec: ToolSpec) -> ToolAnnotations:
+    """The MCP hints that differ from the spec's defaults (readOnly and idempotent default to
+    false; destructive and openWorld default to true, so they are always said)."""
+    a = spec.annotations
+    return ToolAnnotations(
+        read_only_hint=a.read_only_hint or None,
+        idempotent_hint=a.idempotent_hint or None,
+        destructive_hint=a.destructive_hint,
+        open_world_hint=False,
+    )
 
 
 def create_server(
@@ -67,17 +103,18 @@ def create_server(
         token_verifier=token_verifier,
     )
     load_tools()
-    for spec in TOOLS.values():
-        if spec.name == CODE_TOOL and not settings.allow_code:
-            continue  # the escape hatch exists only when enabled (BP_ALLOW_CODE=1, --allow-code)
+    for spec in selected_tools(settings):
         server.add_tool(
             make_function(spec, bridge, settings),
             name=spec.name,
-            title=spec.annotations.title,
-            description=spec.description,
-            annotations=spec.annotations,
+            description=listed_description(spec.description),
+            annotations=listed_annotations(spec),
             structured_output=True,
         )
+        # The listing carries the lean schemas (server/schema.py), not the SDK's generated ones.
+        registered = server._tool_manager.get_tool(spec.name)
+        registered.parameters = listed_schema(spec.args)
+        registered.__dict__["output_schema"] = schema.output_schema(spec.result)
     register_guidance(server)
     server.bridge = bridge  # type: ignore[attr-defined]  (for the CLI and tests)
     return server

@@ -6,7 +6,7 @@ import argparse
 import logging
 import sys
 
-from .config import Settings
+from .config import Settings, parse_groups
 
 
 def _log_to_file(settings: Settings) -> None:
@@ -31,6 +31,11 @@ def main(argv: list[str] | None = None) -> int:
         action="store_true",
         help="enable execute_blender_code: arbitrary Python in Blender (off by default; "
         "same as BP_ALLOW_CODE=1)",
+    )
+    serve.add_argument(
+        "--tools",
+        help="comma-separated tool groups to list (kinematic, surfaces, graphs, scene, render, "
+        "guidance, code; default all; same as BP_TOOLS)",
     )
     serve.add_argument(
         "--transport",
@@ -60,14 +65,18 @@ def main(argv: list[str] | None = None) -> int:
         settings.out_dir = Path(args.out_dir).resolve()
     if getattr(args, "allow_code", False):
         settings.allow_code = True
+    if getattr(args, "tools", None):
+        settings.tool_groups = parse_groups(args.tools)
     settings.out_dir.mkdir(parents=True, exist_ok=True)
     _log_to_file(settings)
     if args.command == "serve" and args.transport == "http":
         return http.main(settings, args)
     if args.command == "serve":
         from .app import create_server
+        from .stdio import run_stdio
 
-        create_server(settings).run("stdio")
+        # Not MCPServer.run("stdio"): our transport refuses oversized messages before parsing them.
+        run_stdio(create_server(settings), settings.max_message_bytes)
         return 0
     from .demo import run_demo
 

@@ -13,6 +13,12 @@ def env_flag(name: str) -> bool:
     return os.environ.get(name, "").strip().lower() in {"1", "true", "yes", "on"}
 
 
+def parse_groups(text: str) -> list[str] | None:
+    """'kinematic, scene' -> ["kinematic", "scene"]; empty -> None (every group)."""
+    groups = [g.strip() for g in text.split(",") if g.strip()]
+    return groups or None
+
+
 @dataclass
 class Settings:
     """Where files go, which bridge to use, and the limits of a call.
@@ -23,6 +29,9 @@ class Settings:
     BP_MAX_VERTICES     cap on the vertices of one result (default 5,000,000)
     BP_CALL_TIMEOUT     seconds one bridge call may take (default 300)
     BP_ALLOW_CODE       1/true enables execute_blender_code, arbitrary Python in Blender (default off)
+    BP_TOOLS            comma-separated tool groups to list (default all)
+    BP_MAX_MESSAGE_BYTES  longest MCP message accepted on stdio; longer ones are refused unread
+                        (default 67108864, 64 MiB)
     """
 
     out_dir: Path = field(
@@ -45,6 +54,12 @@ class Settings:
         default_factory=lambda: float(os.environ.get("BP_CALL_TIMEOUT", "300"))
     )
     allow_code: bool = field(default_factory=lambda: env_flag("BP_ALLOW_CODE"))
+    tool_groups: list[str] | None = field(
+        default_factory=lambda: parse_groups(os.environ.get("BP_TOOLS", ""))
+    )
+    max_message_bytes: int = field(
+        default_factory=lambda: int(os.environ.get("BP_MAX_MESSAGE_BYTES", str(64 * 1024 * 1024)))
+    )
 
     @property
     def attach(self) -> bool:

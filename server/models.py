@@ -6,10 +6,14 @@ from typing import Annotated, Literal
 
 from pydantic import BaseModel, Field
 
-FiniteFloat = Annotated[float, Field(allow_inf_nan=False)]
-PositiveFloat = Annotated[float, Field(gt=0, allow_inf_nan=False)]
-Point3 = tuple[FiniteFloat, FiniteFloat, FiniteFloat]
-Point2 = tuple[FiniteFloat, FiniteFloat]
+from blender_bridge.contracts.base import FiniteFloat, ObjectName, Point2, Point3, PositiveFloat
+from blender_bridge.contracts.results import MeshStats, ObjectResult
+
+__all__ = [
+    "FiniteFloat", "MeshStats", "ObjectName", "ObjectResult", "Point2", "Point3",
+    "PositiveFloat", "summarize",
+]  # fmt: skip
+
 # Preview options shared by every tool that renders.
 RenderEngine = Annotated[
     Literal["workbench", "cycles"],
@@ -19,41 +23,6 @@ CyclesSamples = Annotated[int, Field(ge=1, le=256, description="Cycles samples p
 PngSavePath = Annotated[
     str | None, Field(description="Also write the PNG here, relative to the output directory.")
 ]
-ObjectName = Annotated[str, Field(min_length=1, max_length=63, description="Blender object name")]
-
-
-class MeshStats(BaseModel):
-    """What a geometry tool made, measured on the evaluated mesh in world space (metres)."""
-
-    vertices: int
-    edges: int
-    faces: int
-    triangles: int
-    bbox_min: list[float] = Field(description="bounding box minimum corner (m)")
-    bbox_max: list[float] = Field(description="bounding box maximum corner (m)")
-    dimensions: list[float] = Field(description="bounding box size (m)")
-    area: float = Field(description="surface area (m^2)")
-    volume: float | None = Field(description="enclosed volume (m^3); null unless watertight")
-    boundary_edges: int = Field(description="edges with one face (holes, open ends)")
-    non_manifold_edges: int = Field(description="edges with three or more faces")
-    non_manifold_vertices: int = Field(description="vertices whose faces form several fans")
-    inconsistent_edges: int = Field(description="edges whose two faces disagree on orientation")
-    wire_edges: int = Field(description="edges with no face")
-    loose_vertices: int
-    degenerate_faces: int = Field(description="faces of (near) zero area")
-    parts: int = Field(description="connected pieces")
-    closed_shells: int = Field(description="connected pieces that are closed surfaces")
-    is_manifold: bool
-    watertight: bool = Field(description="manifold and closed: computed, not assumed")
-
-
-class ObjectResult(BaseModel):
-    """An object a tool created or changed."""
-
-    name: str = Field(description="the object's actual name (Blender may add .001)")
-    type: str
-    stats: MeshStats | None = None
-    materials: list[str | None] = Field(default_factory=list)
 
 
 class ToolErrorInfo(BaseModel):

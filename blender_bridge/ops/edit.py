@@ -20,7 +20,7 @@ import bpy
 from recipes.errors import InvalidInput, LimitExceeded
 
 from .. import protocol
-from ..dispatch import REGISTRY, OpError, Request, operation
+from ..dispatch import REGISTRY, OpError, Request, operation, prepare
 from ..meshes import get_recipe, set_recipe
 from ..scene import object_named, object_report
 from .surface import swap_mesh
@@ -97,6 +97,7 @@ def edit_object(req: Request) -> dict[str, Any]:
     # and a builder whose requested name is this object's gets that name free.
     obj.name = f"bp_edit_{secrets.token_hex(6)}"
     try:
+        prepare(sub, op)  # the recorded tool's contract, as for any call of it
         op.func(sub)
         built = [o for o in bpy.data.objects if o.as_pointer() not in before_objects]
         if len(built) != 1 or built[0].type != "MESH":

@@ -9,23 +9,17 @@ import numpy as np
 from recipes import checks, sections
 from recipes.errors import InvalidInput
 from recipes.frames import rotation_minimizing_frames
-from recipes.sweep import scale_pairs, sweep
+from recipes.sweep import sweep
 
+from ..contracts.vessel import BuildVesselArgs
 from ..dispatch import Request, operation
 from ..meshes import create_object, mesh_object, read_curve_points, tube_mesh
 from ..scene import new_name, object_named, object_report
 
 
-def spine_points(req: Request, field: str = "spine") -> np.ndarray:
-    """The spine from the args (list of [x, y, z]) or from an attachment of that name."""
-    if field in req.attachments:
-        return checks.points(req.attachments[field], field, min_count=2)
-    return checks.points(req.args.get(field), field, min_count=2)
-
-
-def curve_spine(req: Request, field: str = "spine_object") -> np.ndarray:
-    """The world-space points of the curve object named by args[field] (read_curve_points)."""
-    obj = object_named(req.args.get(field), field)
+def curve_spine(name: str, field: str = "spine_object") -> np.ndarray:
+    """The world-space points of the named curve object (read_curve_points)."""
+    obj = object_named(name, field)
     if obj.type != "CURVE":
         raise InvalidInput(field, f"{obj.name!r} is a {obj.type}, not a curve object")
     pts = read_curve_points(obj)
@@ -35,77 +29,43 @@ def curve_spine(req: Request, field: str = "spine_object") -> np.ndarray:
 
 
 def max_vertices(req: Request) -> int:
-    """The call's vertex cap: what it asks, never above the host's setting."""
-    asked = req.args.get("max_vertices")
-    if asked is None:
-        return req.settings.max_vertices
-    return checks.integer(asked, "max_vertices", 1, req.settings.max_vertices)
+    """The call's vertex cap (Request.vertex_cap)."""
+    return req.vertex_cap
 
 
-@operation("build_vessel", mutating=True)
+@operation("build_vessel", mutating=True, args=BuildVesselArgs)
 def build_vessel(req: Request) -> dict[str, Any]:
     """Sweep a circle or a custom section along the spine with rotation-minimizing frames.
 
     builder "geometry_nodes" (default) has Blender's C++ lay out the tube from our frames;
     "numpy" writes the core's own sweep arrays. Both give the same mesh (tests check it).
     """
-    a = req.args
-    closed = bool(a.get("closed", False))
-    caps = a.get("caps")
-    if caps is None:
-        caps = not closed
-    if closed and caps:
-        raise InvalidInput(
-            "caps", "a closed spine has no ends to cap: use caps=false with closed=true"
-        )
-    builder = a.get("builder", "geometry_nodes")
-    if builder not in ("geometry_nodes", "numpy"):
-        raise InvalidInput("builder", f"must be 'geometry_nodes' or 'numpy', got {builder!r}")
-    has_points = a.get("spine") is not None or "spine" in req.attachments
-    has_object = a.get("spine_object") is not None
-    if has_points == has_object:
-        raise InvalidInput(
-            "spine", "give exactly one of spine (a list of points) or spine_object (a curve)"
-        )
-    pts = curve_spine(req) if has_object else spine_points(req)
-    if isinstance(a.get("radii"), list) and len(a["radii"]) != len(pts):
-        raise InvalidInput(
-            "radii", f"needs one value per spine point ({len(pts)}), got {len(a['radii'])}"
-        )
-    if a.get("section") is not None:
-        section = sections.polygon(a["section"], "section")
+    a: BuildVesselArgs = req.params
+    if a.spine_object is not None:
+        pts = curve_spine(a.spine_object)
+        if a.radii is not None and len(a.radii) != len(pts):
+            raise InvalidInput(
+                "radii", f"needs one value per spine point ({len(pts)}), got {len(a.radii)}"
+            )
     else:
-        section = sections.circle(a.get("segments", 16))
-    checks.vertex_cap(len(pts) * len(section), max_vertices(req))
-    frames = rotation_minimizing_frames(
-        pts, closed=closed, tangent_mode=a.get("tangent_mode", "spline")
+        pts = a.spine
+    section = (
+        sections.polygon(a.section, "section")
+        if a.section is not None
+        else sections.circle(a.segments)
     )
-    radius = a.get("radii") if a.get("radii") is not None else a.get("radius", 0.1)
-    name = new_name(a.get("name"), "Vessel")
-    smooth = bool(a.get("smooth", True))
-    if builder == "numpy":
-        mesh = sweep(
-            frames,
-            section=section,
-            radius=radius,
-            scale=a.get("scale"),
-            closed=closed,
-            caps=bool(caps),
-        )
-        obj = create_object(name, mesh, recipe=req.recipe(), smooth=smooth)
+    checks.vertex_cap(len(pts) * len(section), req.vertex_cap)
+    frames = rotation_minimizing_frames(pts, closed=a.closed, tangent_mode=a.tangent_mode)
+    radius = a.radii if a.radii is not None else a.radius
+    name = new_name(a.name, "Vessel")
+    if a.builder == "numpy":
+        mesh = sweep(frames, section=section, radius=radius, closed=a.closed, caps=a.capped)
+        obj = create_object(name, mesh, recipe=req.recipe(), smooth=a.smooth)
     else:
-        r = checks.positive_array(radius, "radius", len(pts))
-        sxy = scale_pairs(a.get("scale"), len(pts))
+        r = np.broadcast_to(np.asarray(radius, dtype=np.float64), (len(pts),))
         me = tube_mesh(
-            name,
-            frames.points,
-            frames.normals,
-            frames.binormals,
-            r * sxy[:, 0],
-            r * sxy[:, 1],
-            section,
-            closed,
-            bool(caps),
-        )
-        obj = mesh_object(name, me, recipe=req.recipe(), smooth=smooth)
+            name, frames.points, frames.normals, frames.binormals, r, r, section, a.closed,
+            a.capped,
+        )  # fmt: skip
+        obj = mesh_object(name, me, recipe=req.recipe(), smooth=a.smooth)
     return object_report(obj)

@@ -12,6 +12,7 @@ from __future__ import annotations
 import inspect
 import json
 import logging
+import sys
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Annotated, Any
@@ -19,11 +20,16 @@ from typing import Annotated, Any
 import anyio
 from mcp.server.mcpserver import Context
 from mcp.types import CallToolResult, ImageContent, TextContent, ToolAnnotations
-from pydantic import BaseModel, Field, ValidationError
+from pydantic import BaseModel, ValidationError
 
+from blender_bridge.contracts.base import FieldError, describe_validation_error
+
+from .. import schema
 from ..bridge import Bridge
 from ..bridge_client import BridgeError
 from ..config import Settings
+
+__all__ = ["FieldError", "Output", "ToolEnv", "describe_validation_error", "tool"]
 
 log = logging.getLogger(__name__)
 
@@ -56,11 +62,20 @@ class ToolEnv:
     _sent: float = -1.0
 
     def call(
-        self, op: str, args: dict[str, Any] | None = None, attachments: dict[str, Any] | None = None
+        self,
+        op: str,
+        args: BaseModel | dict[str, Any] | None = None,
+        attachments: dict[str, Any] | None = None,
     ) -> tuple[dict[str, Any], dict[str, Any]]:
         """A bridge call under this tool's time limit (its default, capped by BP_CALL_TIMEOUT),
-        with the bridge's progress passed on and the client's cancellation passed down."""
+        with the bridge's progress passed on and the client's cancellation passed down.
+
+        A contract instance travels in wire form: its arrays as binary attachments, never as
+        JSON rows in the 1 MiB header."""
         live = self.ctx is not None
+        if isinstance(args, BaseModel):
+            attachments = dict(attachments or {})
+            args = wire_args(args, attachments)
         return self.bridge.call(
             op, args, attachments, timeout=self.timeout,
             on_progress=self._bridge_progress if live else None,
@@ -127,6 +142,12 @@ class ToolEnv:
             pass
 
 
+def wire_args(args: BaseModel, attachments: dict[str, Any]) -> dict[str, Any]:
+    """A contract's arguments as JSON, each array replaced by a placeholder whose array is
+    added to `attachments` (blender_bridge.contracts.arrays)."""
+    return args.model_dump(mode="json", context={"attachments": attachments})
+
+
 @dataclass
 class ToolSpec:
     name: str
@@ -136,6 +157,8 @@ class ToolSpec:
     description: str
     annotations: ToolAnnotations
     timeout: float = 120.0
+    #: The tool group (`serve --tools`, BP_TOOLS): the declaring module's GROUP.
+    group: str = "scene"
 
 
 TOOLS: dict[str, ToolSpec] = {}
@@ -157,7 +180,9 @@ def tool(
     def deco(fn: Callable[[ToolEnv, Any], Output]) -> Callable[[ToolEnv, Any], Output]:
         if name in TOOLS:
             raise RuntimeError(f"tool {name!r} declared twice")
+        module = sys.modules.get(fn.__module__)
         TOOLS[name] = ToolSpec(
+            group=getattr(module, "GROUP", "scene"),
             name=name,
             args=args,
             result=result,
@@ -187,31 +212,6 @@ def error_result(etype: str, message: str, field_name: str | None = None) -> Cal
     )
 
 
-class FieldError(ValueError):
-    """Raised by a model validator for a rule that spans fields: names the field to fix."""
-
-    def __init__(self, field_name: str, message: str) -> None:
-        super().__init__(f"{field_name}: {message}")
-        self.field = field_name
-        self.message = message
-
-
-def describe_validation_error(exc: ValidationError, prefix: str = "") -> tuple[str, str | None]:
-    """(message naming every bad field, the first field), fields prefixed with prefix."""
-    parts = []
-    fields = []
-    for e in exc.errors():
-        cause = (e.get("ctx") or {}).get("error")
-        if isinstance(cause, FieldError):
-            fields.append(prefix + cause.field)
-            parts.append(f"{prefix}{cause.field}: {cause.message}")
-        else:
-            loc = prefix + (".".join(str(p) for p in e.get("loc", ())) or "arguments")
-            fields.append(loc)
-            parts.append(f"{loc}: {e.get('msg')}")
-    return "; ".join(parts), fields[0] if fields else None
-
-
 def validation_error_result(exc: ValidationError) -> CallToolResult:
     return error_result("invalid_input", *describe_validation_error(exc))
 
@@ -220,48 +220,35 @@ def validation_error_result(exc: ValidationError) -> CallToolResult:
 TIMEOUT_ARG = "timeout_s"
 
 
+#: The listing's entry for timeout_s (every tool takes it; kept short, it is in every tool).
+TIMEOUT_SCHEMA = {
+    "type": "number",
+    "exclusiveMinimum": 0,
+    "maximum": 3600,
+    "description": "Call time limit (s); default the tool's own, capped by BP_CALL_TIMEOUT.",
+}
+
+
 def _signature(model: type[BaseModel]) -> inspect.Signature:
-    """Keyword parameters mirroring the model's fields, for MCP's schema generation."""
-    params = []
-    for fname, finfo in model.model_fields.items():
-        meta = [*finfo.metadata]
-        extra: dict[str, Any] = {}
-        if finfo.description:
-            extra["description"] = finfo.description
-        if finfo.examples:
-            extra["examples"] = finfo.examples
-        annotation = Annotated[(finfo.annotation, *meta, Field(**extra))]
-        default = (
-            inspect.Parameter.empty
-            if finfo.is_required()
-            else finfo.get_default(call_default_factory=True)
-        )
-        params.append(
-            inspect.Parameter(
-                fname, inspect.Parameter.KEYWORD_ONLY, default=default, annotation=annotation
-            )
-        )
-    params.append(
-        inspect.Parameter(
-            TIMEOUT_ARG,
-            inspect.Parameter.KEYWORD_ONLY,
-            default=None,
-            annotation=Annotated[
-                float | None,
-                Field(
-                    gt=0,
-                    le=3600,
-                    description="Time limit for this call (s); default: the tool's own, and never "
-                    "more than the server's BP_CALL_TIMEOUT. When it passes, the call fails with "
-                    "a timeout and the bridge is restarted with the scene restored.",
-                ),
-            ],
-        )
-    )
+    """Keyword parameters named as the model's fields. They are untyped: the SDK's own
+    validation would otherwise run the whole model a second time; the call's raw arguments
+    are validated once, by the contract, and the listing carries `listed_schema`."""
+    params = [
+        inspect.Parameter(f, inspect.Parameter.KEYWORD_ONLY, default=None, annotation=Any)
+        for f in [*model.model_fields, TIMEOUT_ARG]
+    ]
     params.append(
         inspect.Parameter("ctx", inspect.Parameter.KEYWORD_ONLY, annotation=Context, default=None)
     )
     return inspect.Signature(params, return_annotation=Annotated[CallToolResult, None])
+
+
+def listed_schema(model: type[BaseModel]) -> dict[str, Any]:
+    """The input schema tools/list shows: the contract's lean schema plus timeout_s."""
+    out = schema.input_schema(model)
+    out.setdefault("properties", {})[TIMEOUT_ARG] = TIMEOUT_SCHEMA
+    out["additionalProperties"] = False
+    return out
 
 
 def _raw_arguments(ctx: Context | None) -> dict[str, Any]:
@@ -276,8 +263,12 @@ def make_function(spec: ToolSpec, bridge: Bridge, settings: Settings) -> Callabl
 
     async def fn(**kwargs: Any) -> CallToolResult:
         ctx = kwargs.pop("ctx", None)
-        asked_timeout = kwargs.pop(TIMEOUT_ARG, None)
-        unknown = sorted(set(_raw_arguments(ctx)) - set(spec.args.model_fields) - {TIMEOUT_ARG})
+        raw = _raw_arguments(ctx) if ctx is not None else {
+            k: v for k, v in kwargs.items() if v is not None
+        }  # fmt: skip
+        raw = dict(raw)
+        asked_timeout = raw.pop(TIMEOUT_ARG, None)
+        unknown = sorted(set(raw) - set(spec.args.model_fields))
         if unknown:
             # The SDK drops arguments its schema does not know before we see them; a typo
             # would then silently run with the default. Say so instead.
@@ -287,8 +278,12 @@ def make_function(spec: ToolSpec, bridge: Bridge, settings: Settings) -> Callabl
                 f"unknown argument(s) {', '.join(unknown)}; this tool takes: {known}",
                 unknown[0],
             )
+        if asked_timeout is not None and not (
+            isinstance(asked_timeout, (int, float)) and 0 < asked_timeout <= 3600
+        ):
+            return error_result("invalid_input", "must be a number in (0, 3600] s", TIMEOUT_ARG)
         try:
-            args = spec.args(**kwargs)
+            args = spec.args.model_validate(raw)
         except ValidationError as exc:
             return validation_error_result(exc)
         env = ToolEnv(

@@ -29,6 +29,8 @@ from ..models import (
 )
 from .base import FieldError, Output, ToolEnv, tool
 
+GROUP = "surfaces"
+
 Solver = Literal["MANIFOLD", "EXACT", "FLOAT"]
 SemiAxes = tuple[PositiveFloat, PositiveFloat, PositiveFloat]
 Unit = Annotated[float, Field(ge=0, le=1, allow_inf_nan=False)]

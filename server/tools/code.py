@@ -15,6 +15,8 @@ from pydantic import BaseModel, Field
 
 from .base import Output, ToolEnv, tool
 
+GROUP = "code"
+
 CODE_TOOL = "execute_blender_code"
 
 

@@ -19,6 +19,8 @@ from ..bridge_client import BridgeError
 from ..models import ObjectName, ObjectResult
 from .base import TOOLS, Output, ToolEnv, describe_validation_error, tool
 
+GROUP = "scene"
+
 
 class EditObjectArgs(BaseModel):
     name: ObjectName = Field(description="The object to rebuild (it must have a recipe).")

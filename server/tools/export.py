@@ -9,6 +9,8 @@ from pydantic import BaseModel, Field
 from ..models import ObjectName
 from .base import Output, ToolEnv, tool
 
+GROUP = "scene"
+
 
 class ExportArgs(BaseModel):
     format: Literal["glb", "obj", "stl", "ply", "blend"] = Field("glb", description="File format.")

@@ -18,6 +18,8 @@ from pydantic import BaseModel, ConfigDict, Field, model_validator
 from ..models import FiniteFloat, ObjectName, ObjectResult, Point3, PositiveFloat, summarize
 from .base import TOOLS, FieldError, Output, ToolEnv, tool
 
+GROUP = "graphs"
+
 STRICT = ConfigDict(extra="forbid")
 
 

@@ -18,6 +18,8 @@ from pydantic import BaseModel, Field, ValidationError
 from .. import techniques as cat
 from .base import TOOLS, Output, ToolEnv, describe_validation_error, tool
 
+GROUP = "guidance"
+
 Status = Literal["available", "planned"]
 
 

@@ -13,6 +13,8 @@ from ..models import ObjectName, ObjectResult, Point3, summarize
 from .base import Output, ToolEnv, tool
 from .cavity import Color, SemiAxes
 
+GROUP = "surfaces"
+
 UNITS = "metres: 1 Blender unit = 1 m; z from the apex (z = 0) to the base, left heart on +x"
 
 

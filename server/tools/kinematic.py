@@ -27,6 +27,8 @@ from recipes.vertebrae import LUMBAR_PRESET
 from ..models import FiniteFloat, ObjectName, ObjectResult, Point3, PositiveFloat, summarize
 from .base import FieldError, Output, ToolEnv, tool
 
+GROUP = "kinematic"
+
 #: Longest per-step table one call may carry (the bridge's request header is 1 MiB of JSON).
 MAX_TABLE = 20_000
 PROFILE_KEYS = ("z_norm", "rx", "ry", "offset_x", "bump_start_deg", "bump_end_deg", "bump_k")

@@ -12,6 +12,8 @@ from ..images import compose_sheet, fit, png_path_in
 from ..models import CyclesSamples, ObjectName, PngSavePath, RenderEngine
 from .base import Output, ToolEnv, tool
 
+GROUP = "render"
+
 SHEET = ["front", "side", "top", "three_quarter"]
 
 

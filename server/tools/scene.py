@@ -9,6 +9,8 @@ from pydantic import BaseModel, Field
 from ..models import ObjectName, ObjectResult, summarize
 from .base import Output, ToolEnv, tool
 
+GROUP = "scene"
+
 
 class NoArgs(BaseModel):
     pass

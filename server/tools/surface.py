@@ -9,6 +9,8 @@ from pydantic import BaseModel, Field, model_validator
 from ..models import MeshStats, ObjectName, ObjectResult, summarize
 from .base import FieldError, Output, ToolEnv, tool
 
+GROUP = "surfaces"
+
 # ----------------------------------------------------------------------------- subdivide
 
 

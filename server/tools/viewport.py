@@ -10,6 +10,8 @@ from pydantic import BaseModel, Field
 from ..images import fit, png_path_in, to_png
 from .base import Output, ToolEnv, tool
 
+GROUP = "render"
+
 
 class ViewportScreenshotArgs(BaseModel):
     view_only: bool = Field(

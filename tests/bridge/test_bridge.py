@@ -91,7 +91,7 @@ def test_recipe_is_recorded_on_the_object(clean) -> None:
     [
         ({"spine": [[0, 0, 0]]}, "invalid_input", "spine"),
         ({"spine": [[0, 0, 0], [0, 0, 0]]}, "invalid_input", "spine[1]"),
-        ({"spine": [[0, 0, 0], [1, 0, 0]], "radius": -1}, "invalid_input", "radius[0]"),
+        ({"spine": [[0, 0, 0], [1, 0, 0]], "radius": -1}, "invalid_input", "radius"),
         ({"spine": [[0, 0, 0], [1, 0, 0]], "segments": 600}, "invalid_input", "segments"),
         (
             {"spine": [[0, 0, 0], [1, 0, 0]], "section": [[0, 0], [1, 1], [1, 0], [0, 1]]},

@@ -116,14 +116,16 @@ def test_edit_keeps_a_user_given_name_when_the_recipe_asked_for_another(code_cle
     names = sorted(o["name"] for o in code_clean.call("scene_info")[0]["objects"])
     assert names == ["Aorta", "Vessel"]
     # The other object is untouched.
-    assert recipe_of(code_clean, "Vessel")["args"] == {"spine": S_CURVE, "name": "Vessel"}
+    kept = recipe_of(code_clean, "Vessel")["args"]  # the complete validated arguments
+    assert np.allclose(kept["spine"], S_CURVE, rtol=0, atol=0) and kept["name"] == "Vessel"
+    assert kept["radius"] == 0.1
     assert recipe_of(code_clean, "Aorta")["args"]["radius"] == 0.2
 
 
 @pytest.mark.parametrize(
     ("changes", "etype", "field"),
     [
-        ({"radius": -1}, "invalid_input", "changes.radius[0]"),
+        ({"radius": -1}, "invalid_input", "changes.radius"),
         ({"segments": 2}, "invalid_input", "changes.segments"),
         ({"spine": [[0, 0, 0], [0, 0, 0]]}, "invalid_input", "changes.spine[1]"),
         (
@@ -197,7 +199,10 @@ def test_edits_compose(clean) -> None:
         4.0, rel=0.01
     )
     recipe = recipe_of(clean, "Helix")
-    assert len(recipe["args"]["spine"]) == 128 and recipe["args"]["radius"] == 0.1
+    # A spine of 128 points is kept once under the output directory, recorded by reference.
+    spine = recipe["args"]["spine"]
+    assert spine["shape"] == [128, 3] and spine["file"].startswith("arrays/")
+    assert recipe["args"]["radius"] == 0.1
 
 
 def test_a_change_made_in_place_cannot_be_rerun_and_nothing_changes(clean) -> None:

@@ -1,0 +1,66 @@
+"""What every contract is made of: the strict base model, the field types, and error reading.
+
+A contract is the one declaration of an operation's arguments (types, units, limits, defaults,
+cross-field rules) and of its result. The MCP server derives each tool's schema from it and
+validates a call with it; the bridge validates every request with the same model before any
+work, so a direct client, attach mode and the GUI host meet the same rules.
+"""
+
+from __future__ import annotations
+
+from typing import Annotated, Any
+
+from pydantic import BaseModel, ConfigDict, Field, ValidationError
+
+from recipes.errors import InvalidInput
+
+#: A cross-field rule's failure, raised from a model validator: names the field to fix.
+FieldError = InvalidInput
+
+
+class Contract(BaseModel):
+    """Base of every argument model and of each model nested in one.
+
+    Unknown keys are refused at every level: a typo (`{"type": "noise", "frequncy": 5}`) would
+    otherwise run silently with the default.
+    """
+
+    model_config = ConfigDict(extra="forbid", arbitrary_types_allowed=True)
+
+
+class Record(BaseModel):
+    """Base of result models: what the bridge reports, as the tool returns it."""
+
+
+FiniteFloat = Annotated[float, Field(allow_inf_nan=False)]
+PositiveFloat = Annotated[float, Field(gt=0, allow_inf_nan=False)]
+Point3 = tuple[FiniteFloat, FiniteFloat, FiniteFloat]
+Point2 = tuple[FiniteFloat, FiniteFloat]
+ObjectName = Annotated[str, Field(min_length=1, max_length=63, description="object name")]
+
+
+def describe_validation_error(exc: ValidationError, prefix: str = "") -> tuple[str, str | None]:
+    """(message naming every bad field, the first field), fields prefixed with prefix.
+
+    A rule raised as FieldError names its own field; pydantic's own errors are located by
+    their dotted path (`spine.3.1`)."""
+    parts = []
+    fields = []
+    for e in exc.errors():
+        cause = (e.get("ctx") or {}).get("error")
+        if isinstance(cause, InvalidInput):
+            name = prefix + cause.field
+            message = cause.message
+        else:
+            name = prefix + (field_path(e.get("loc", ())) or "arguments")
+            message = str(e.get("msg"))
+            if e.get("type") == "extra_forbidden":
+                message = "unknown field (a typo?)"
+        fields.append(name)
+        parts.append(f"{name}: {message}")
+    return "; ".join(parts), fields[0] if fields else None
+
+
+def field_path(loc: tuple[Any, ...]) -> str:
+    """A pydantic location as a dotted path: ("spine", 3, 1) -> "spine.3.1"."""
+    return ".".join(str(p) for p in loc)
