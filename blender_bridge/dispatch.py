@@ -265,6 +265,7 @@ def handle(
         return protocol.error_header(
             rid, protocol.UNKNOWN_OP, f"unknown operation {name!r}; known: {known}", "op"
         ), {}
+    assert isinstance(name, str)  # op is not None only for a registered (string) name
     args = header.get("args") or {}
     if not isinstance(args, dict):
         return protocol.error_header(

@@ -322,9 +322,9 @@ def tube_mesh(
             buf[:n] = val
             src.attributes.new(key, "FLOAT_VECTOR", "POINT").data.foreach_set("vector", buf.ravel())
         for key, val in (("bp_rx", rx), ("bp_ry", ry)):
-            buf = np.zeros(n + k, np.float32)
-            buf[:n] = val
-            src.attributes.new(key, "FLOAT", "POINT").data.foreach_set("value", buf)
+            flat = np.zeros(n + k, np.float32)
+            flat[:n] = val
+            src.attributes.new(key, "FLOAT", "POINT").data.foreach_set("value", flat)
         tree = _tube_tree()
         nodes = tree.nodes
         nodes["rings_open"].inputs["Count"].default_value = n

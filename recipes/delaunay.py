@@ -26,6 +26,7 @@ from . import checks
 from .errors import InvalidInput, LimitExceeded
 from .graph import Graph, dedupe_edges
 from .mesh import MeshArrays
+from .sets import unique
 
 #: Most points for a 2D triangulation / hull.
 MAX_POINTS_2D = 2_000_000
@@ -150,7 +151,7 @@ def hull_triangles(pts: np.ndarray, hull: ConvexHull) -> tuple[np.ndarray, np.nd
     normal = np.cross(b - a, c - a)
     flip = np.einsum("ij,ij->i", normal, hull.equations[:, :3]) < 0
     simp[flip] = simp[flip][:, [0, 2, 1]]
-    used = np.unique(simp)
+    used = unique(simp)
     remap = np.full(len(pts), -1, np.int64)
     remap[used] = np.arange(len(used))
     return pts[used], remap[simp]

@@ -80,6 +80,7 @@ from .errors import InvalidInput
 from .intersect import plane_frame, polyline_self_intersections
 from .mesh import MeshArrays
 from .meshops import check_oriented_manifold, edge_topology, triangle_areas, triangulate
+from .sets import unique
 
 MAX_ITERATIONS = 10_000
 DEFAULT_MAX_VERTICES = 200_000
@@ -294,7 +295,7 @@ def _limit_short(X: np.ndarray, V: np.ndarray, E: np.ndarray, lo: float) -> tupl
         bad = (new < lo) & (new < old)
         if not bad.any():
             return V, frozen
-        ends = np.unique(E[bad].ravel())
+        ends = unique(E[bad].ravel())
         moving = np.any(V[ends] != 0, axis=1)
         frozen += int(moving.sum())
         V[ends] = 0.0
@@ -528,7 +529,7 @@ def _flips(X, F, E, FE, count, rest, s, lo, stats, faces=None):  # type: ignore[
     the round before changed.
     """
     for _ in range(_FLIP_ROUNDS):
-        consider = None if faces is None else np.unique(FE[faces].ravel())
+        consider = None if faces is None else unique(FE[faces].ravel())
         if consider is not None and len(consider) == 0:
             break
         fl = _flip_surface(X, F, E, FE, count, rest, s, lo, consider)
@@ -687,7 +688,7 @@ def grow_surface(
                     s,
                     lo,
                     stats,
-                    faces=np.unique(np.concatenate(split_faces)),
+                    faces=unique(np.concatenate(split_faces)),
                 )
                 topo_changed = topo_changed or stats.pop("_flipped", False)
         done = it
@@ -896,7 +897,7 @@ def grow_curve(
             if len(hits) == 0:
                 break
             seg = hits.ravel()
-            ends = np.unique(np.concatenate([seg, (seg + 1) % n]))
+            ends = unique(np.concatenate([seg, (seg + 1) % n]))
             stats["crossing_guard"] += int(np.any(vel[ends] != 0, axis=1).sum())
             vel[ends] = 0.0
         else:  # pragma: no cover - only if the rounds run out

@@ -241,11 +241,11 @@ def build_shell(
 
     verts = [rings.reshape(-1, 3)]
     n_ring_verts = n_rings * k
-    i = np.arange(n_rings - 1)[:, None]
+    ri = np.arange(n_rings - 1)[:, None]
     j = np.arange(k)[None, :]
     j1 = (j + 1) % k
     # Side quads: ring i j, ring i j+1, ring i+1 j+1, ring i+1 j (outward; see module doc).
-    quads = np.stack([i * k + j, i * k + j1, (i + 1) * k + j1, (i + 1) * k + j], -1)
+    quads = np.stack([ri * k + j, ri * k + j1, (ri + 1) * k + j1, (ri + 1) * k + j], -1)
     first_band, last_band = 0, n_rings - 2
     faces: list[np.ndarray] = []
     sizes: list[np.ndarray] = []

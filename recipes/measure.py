@@ -21,6 +21,7 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
 from .mesh import MeshArrays
+from .sets import unique
 
 
 def _components(n_nodes: int, a: np.ndarray, b: np.ndarray) -> tuple[int, np.ndarray]:
@@ -80,7 +81,7 @@ def mesh_stats(mesh: MeshArrays, volume_always: bool = False) -> dict[str, Any]:
     # Wire edges: given edges that no face uses.
     wire = mesh.edges.astype(np.int64)
     if len(wire):
-        wkey = np.unique(
+        wkey = unique(
             np.minimum(wire[:, 0], wire[:, 1]) * max(nv, 1) + np.maximum(wire[:, 0], wire[:, 1])
         )
         wire_keys = np.setdiff1d(wkey, ukey, assume_unique=True)
@@ -101,7 +102,7 @@ def mesh_stats(mesh: MeshArrays, volume_always: bool = False) -> dict[str, Any]:
     nm_vertices = 0
     if nc:
         _, labels = _components(2 * n_face_edges, node_in, node_out)
-        pairs = np.unique(cv * (2 * n_face_edges) + labels[node_out])
+        pairs = unique(cv * (2 * n_face_edges) + labels[node_out])
         fans = np.bincount(pairs // (2 * n_face_edges), minlength=nv)
         nm_vertices = int((fans > 1).sum())
 
@@ -132,7 +133,7 @@ def mesh_stats(mesh: MeshArrays, volume_always: bool = False) -> dict[str, Any]:
         bad_edge = (counts != 2) | (forward != 1)
         bad_piece = np.zeros(nv, bool)
         bad_piece[part[lo[bad_edge[inv]]]] = True
-        face_pieces = np.unique(piece_of_face)
+        face_pieces = unique(piece_of_face)
         closed_shells = int((~bad_piece[face_pieces]).sum())
 
     is_manifold = bool(nf > 0 and non_manifold_e == 0 and nm_vertices == 0 and inconsistent == 0)

@@ -8,6 +8,7 @@ corner, face ``i`` owns corners ``face_starts[i] : face_starts[i] + face_sizes[i
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -37,7 +38,7 @@ class MeshArrays:
             self.material_indices = np.ascontiguousarray(self.material_indices, np.int32).ravel()
 
     @classmethod
-    def from_faces(cls, vertices: np.ndarray, faces: np.ndarray, **kw: object) -> MeshArrays:
+    def from_faces(cls, vertices: np.ndarray, faces: np.ndarray, **kw: Any) -> MeshArrays:
         """Mesh from faces of one size: faces (f, k) int, k >= 3 (triangles, quads)."""
         faces = np.asarray(faces, dtype=np.int32)
         f, k = faces.shape

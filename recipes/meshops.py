@@ -20,6 +20,7 @@ from scipy.spatial import cKDTree
 
 from .errors import InvalidInput
 from .mesh import MeshArrays
+from .sets import unique
 
 #: Entries per temporary (points x triangles) block in the O(P*F) loops (memory bound).
 _BLOCK = 1 << 21
@@ -76,7 +77,7 @@ def check_oriented_manifold(F: np.ndarray, n: int, field: str) -> None:
     if count.max() > 2:
         raise InvalidInput(field, "is not manifold: an edge is shared by more than two faces")
     directed = F.reshape(-1) * np.int64(n) + F[:, [1, 2, 0]].reshape(-1)
-    if len(np.unique(directed)) != len(directed):
+    if len(unique(directed)) != len(directed):
         raise InvalidInput(
             field, "has inconsistent winding: two faces traverse an edge in the same direction"
         )
@@ -104,12 +105,12 @@ def shell_count(F: np.ndarray, n: int) -> int:
     """Connected components of the faces (faces linked through shared vertices)."""
     if len(F) == 0:
         return 0
-    used = np.unique(F)
+    used = unique(F)
     rows = np.repeat(F[:, 0], 2)
     cols = F[:, 1:].reshape(-1)
     graph = coo_matrix((np.ones(len(rows), np.int8), (rows, cols)), shape=(n, n))
     _, labels = connected_components(graph, directed=False)
-    return len(np.unique(labels[used]))
+    return len(unique(labels[used]))
 
 
 def winding_numbers(points: np.ndarray, V: np.ndarray, F: np.ndarray) -> np.ndarray:
@@ -195,7 +196,7 @@ def point_mesh_distance(points: np.ndarray, V: np.ndarray, F: np.ndarray) -> np.
     A, B, C = V[F[:, 0]], V[F[:, 1]], V[F[:, 2]]
     cen = (A + B + C) / 3.0
     rad = np.sqrt(np.max(np.stack([((x - cen) ** 2).sum(1) for x in (A, B, C)], axis=1), axis=1))
-    samples = np.concatenate([V[np.unique(F)], cen])
+    samples = np.concatenate([V[unique(F)], cen])
     upper, _ = cKDTree(samples).query(P)
     tree = cKDTree(cen)
     lists = tree.query_ball_point(P, upper + rad.max() + 1e-12)

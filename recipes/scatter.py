@@ -36,6 +36,7 @@ from . import checks
 from .errors import InvalidInput, LimitExceeded
 from .graph import GrowingKDTree
 from .mesh import MeshArrays
+from .sets import unique
 
 #: Most points one call returns.
 MAX_POINTS = 2_000_000
@@ -315,7 +316,7 @@ def inside_mesh(mesh: Any, points: Any, check: bool = True) -> np.ndarray:
     # Batches of points so that a batch's (point, triangle) pairs stay under ~4M.
     csum = np.cumsum(cnt)
     bounds = np.searchsorted(csum, np.arange(0, int(csum[-1]) if len(csum) else 0, 4_000_000))
-    bounds = np.unique(np.concatenate([[0], bounds, [len(idx)]]))
+    bounds = unique(np.concatenate([[0], bounds, [len(idx)]]))
     for s, e in itertools.pairwise(bounds):
         k = cnt[s:e]
         tot = int(k.sum())

@@ -30,6 +30,7 @@ from .delaunay import delaunay_graph_edges
 from .errors import InvalidInput, LimitExceeded
 from .graph import Graph, dedupe_edges
 from .mesh import MeshArrays
+from .sets import unique
 
 #: Most seeds for voronoi_edges (scipy Voronoi memory).
 MAX_SEEDS_EDGES = 500_000
@@ -104,7 +105,7 @@ def voronoi_edges(seeds: Any, bounds: Any = None) -> Graph:
     e[cut0, 0] = nv + np.arange(cut0.sum())
     e[cut1, 1] = nv + cut0.sum() + np.arange(cut1.sum())
     nodes = np.concatenate([verts, new0, new1])
-    used = np.unique(e)
+    used = unique(e)
     remap = np.full(len(nodes), -1, np.int64)
     remap[used] = np.arange(len(used))
     nodes = nodes[used]
@@ -237,7 +238,7 @@ def voronoi_cells(
         a, b, c = corners[simp[:, 0]], corners[simp[:, 1]], corners[simp[:, 2]]
         flip = np.einsum("ij,ij->i", np.cross(b - a, c - a), hull.equations[:, :3]) < 0
         simp[flip] = simp[flip][:, [0, 2, 1]]
-        used = np.unique(simp)
+        used = unique(simp)
         remap = np.full(len(corners), -1, np.int64)
         remap[used] = np.arange(len(used))
         v = corners[used]
@@ -263,5 +264,7 @@ def cell_volumes(mesh: MeshArrays, n_cells: int | None = None) -> np.ndarray:
     tri = mesh.corner_verts.reshape(-1, 3)
     vol = np.einsum("ij,ij->i", v[tri[:, 0]], np.cross(v[tri[:, 1]], v[tri[:, 2]])) / 6.0
     mat = mesh.material_indices
+    if mat is None:
+        raise ValueError("cell_volumes needs a voronoi_cells mesh (material index per cell)")
     size = int(mat.max()) + 1 if n_cells is None else n_cells
     return np.bincount(mat, weights=vol, minlength=size)

@@ -19,6 +19,7 @@ from . import schema, tools
 from .bridge import Bridge
 from .config import Settings
 from .guidance import register_guidance
+from .tool_docs import register_tool_docs
 from .tools.base import TOOLS, ToolSpec, listed_schema, make_function
 from .tools.code import CODE_TOOL
 
@@ -27,7 +28,8 @@ Procedural modeling in a real Blender. Units are metres. Typical loop: build a s
 (build_vessel, ...), read the statistics in the result (watertight, volume, boundary edges),
 look at render_preview, fix with edit_object (re-runs the recorded call with a few arguments
 changed), then export_scene. Errors name the field and the limit; a failed call leaves the scene
-unchanged. Which technique fits a request: suggest_technique, pages at technique://index."""
+unchanged. Which technique fits a request: suggest_technique, pages at technique://index.
+A tool's full manual (method, caveats, result fields): the resource tool://NAME."""
 
 
 def load_tools() -> None:
@@ -55,7 +57,7 @@ def selected_tools(settings: Settings) -> list[ToolSpec]:
 
 
 def listed_description(doc: str) -> str:
-    """The first paragraph of a tool's docstring; the rest is in its tool:// resource."""
+    """The first paragraph of a tool's docstring; the rest is in its tool://NAME resource."""
     return doc.split("\n\n", 1)[0].replace("\n", " ").strip()
 
 
@@ -102,8 +104,8 @@ def create_server(
         auth_server_provider=auth_server_provider,
         token_verifier=token_verifier,
     )
-    load_tools()
-    for spec in selected_tools(settings):
+    specs = selected_tools(settings)
+    for spec in specs:
         server.add_tool(
             make_function(spec, bridge, settings),
             name=spec.name,
@@ -113,8 +115,10 @@ def create_server(
         )
         # The listing carries the lean schemas (server/schema.py), not the SDK's generated ones.
         registered = server._tool_manager.get_tool(spec.name)
+        assert registered is not None
         registered.parameters = listed_schema(spec.args)
         registered.__dict__["output_schema"] = schema.output_schema(spec.result)
     register_guidance(server)
-    server.bridge = bridge  # type: ignore[attr-defined]  (for the CLI and tests)
+    register_tool_docs(server, specs)
+    server.bridge = bridge  # type: ignore[attr-defined]  # for the CLI and tests
     return server

@@ -7,9 +7,16 @@ import math
 from typing import Any
 
 from mcp import Client
+from mcp.types import CallToolResult, TextContent
 
 from .app import create_server
 from .config import Settings
+
+
+def summary(result: CallToolResult) -> str:
+    """A tool result's one-line summary (its first content block, always text)."""
+    first = result.content[0]
+    return first.text if isinstance(first, TextContent) else repr(first)
 
 
 def showcase_calls() -> list[tuple[str, dict[str, Any]]]:
@@ -103,10 +110,10 @@ async def _run(settings: Settings, only: list[str] | None = None) -> int:
                     continue
                 res = await client.call_tool(name, args)
                 if res.is_error:
-                    print(f"{name} failed: {res.content[0].text}")
+                    print(f"{name} failed: {summary(res)}")
                     return 1
                 if name in ("render_preview", "cutaway_preview"):
-                    print(res.content[0].text)
+                    print(summary(res))
                     continue
                 rows.extend(_objects_with_stats(res.structured_content))
             if rows:
@@ -114,15 +121,15 @@ async def _run(settings: Settings, only: list[str] | None = None) -> int:
             prev = await client.call_tool(
                 "render_preview", {"view": "sheet", "size": 1024, "save_path": f"demo_{scene}.png"}
             )
-            print(prev.content[0].text, "->", prev.structured_content["saved_path"])
+            print(summary(prev), "->", prev.structured_content["saved_path"])
             for fmt in ("glb", "blend"):
                 res = await client.call_tool(
                     "export_scene", {"format": fmt, "path": f"demo_{scene}.{fmt}"}
                 )
                 if res.is_error:
-                    print(f"export {fmt} failed: {res.content[0].text}")
+                    print(f"export {fmt} failed: {summary(res)}")
                     return 1
-                print(res.content[0].text)
+                print(summary(res))
     print(f"\noutputs in {settings.out_dir}")
     return 0
 

@@ -24,10 +24,11 @@ import sys
 import time
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any, cast
 from urllib.parse import urlparse
 
 from mcp.server.auth.handlers.metadata import MetadataHandler, ProtectedResourceMetadataHandler
+from mcp.server.auth.provider import OAuthAuthorizationServerProvider
 from mcp.server.auth.routes import (
     build_metadata,
     build_resource_metadata_url,
@@ -38,7 +39,7 @@ from mcp.server.auth.settings import AuthSettings, ClientRegistrationOptions, Re
 from mcp.server.mcpserver import MCPServer
 from mcp.server.transport_security import TransportSecuritySettings
 from mcp.shared.auth import ProtectedResourceMetadata
-from pydantic import ValidationError
+from pydantic import AnyHttpUrl, ValidationError
 from starlette.applications import Starlette
 from starlette.routing import Route
 
@@ -172,8 +173,8 @@ def resolve_urls(o: HttpOptions, port: int) -> tuple[Urls, AuthSettings] | str:
                 )
     try:
         auth = AuthSettings(
-            issuer_url=issuer.rstrip("/"),
-            resource_server_url=resource if o.oauth else None,
+            issuer_url=AnyHttpUrl(issuer.rstrip("/")),
+            resource_server_url=AnyHttpUrl(resource) if o.oauth and resource else None,
             # Our tokens are all bound to `resource`: refuse any bound elsewhere.
             validate_token_resource=True if o.oauth else None,
             client_registration_options=ClientRegistrationOptions(enabled=True)
@@ -221,7 +222,7 @@ def _oauth_routes(provider: OwnerOAuthProvider, auth: AuthSettings, urls: Urls) 
     that our redirects carry.
     """
     routes = create_auth_routes(
-        provider=provider,
+        provider=cast("OAuthAuthorizationServerProvider[Any, Any, Any]", provider),
         issuer_url=auth.issuer_url,
         client_registration_options=auth.client_registration_options,
         revocation_options=auth.revocation_options,

@@ -17,6 +17,14 @@ from pydantic import BaseModel
 
 _DROP = {"title", "examples", "discriminator"}
 
+#: The whole default tools/list, serialized compactly, may take this many bytes (~10,000
+#: tokens), the tools that later issues add included; no single tool more than TOOL_BUDGET.
+LISTING_BUDGET = 40_000
+TOOL_BUDGET = 3_000
+#: Room kept in LISTING_BUDGET for the tools planned after these (composition, inspection,
+#: batch, L-systems: about 15 tools at ~800 bytes each).
+RESERVED_FOR_LATER = 12_000
+
 
 def input_schema(model: type[BaseModel]) -> dict[str, Any]:
     """The lean schema of an argument model (an object with its fields)."""
@@ -26,14 +34,16 @@ def input_schema(model: type[BaseModel]) -> dict[str, Any]:
 
 
 def output_schema(model: type[BaseModel]) -> dict[str, Any]:
-    """The result's top-level fields with their JSON types (nested objects as "object")."""
+    """The result's top-level fields with their JSON types (nested objects as "object"),
+    and the error record a failed call carries instead."""
     raw = model.model_json_schema(mode="serialization")
     defs = raw.pop("$defs", {})
     props = {name: {"type": _types(node, defs)} for name, node in raw["properties"].items()}
-    out: dict[str, Any] = {"type": "object", "properties": props}
-    if raw.get("required"):
-        out["required"] = raw["required"]
-    return out
+    # A failed call's structured content is {"error": {type, message, field}} and clients
+    # (the TypeScript SDK's, the Inspector) check it against this schema too: so no field is
+    # required, and "error" is one of the fields.
+    props["error"] = {"type": "object"}
+    return {"type": "object", "properties": props}
 
 
 def _resolve(node: dict[str, Any], defs: dict[str, Any]) -> dict[str, Any]:
@@ -91,3 +101,20 @@ def _lean(node: Any, defs: dict[str, Any]) -> Any:
         else:
             out["prefixItems"] = items
     return out
+
+
+def strip_titles(node: Any) -> Any:
+    """A schema without pydantic's generated titles (for the tool:// manual)."""
+    if isinstance(node, list):
+        return [strip_titles(n) for n in node]
+    if not isinstance(node, dict):
+        return node
+    return {
+        k: (
+            {name: strip_titles(v) for name, v in val.items()}
+            if k in ("properties", "$defs")
+            else strip_titles(val)
+        )
+        for k, val in node.items()
+        if k != "title"
+    }

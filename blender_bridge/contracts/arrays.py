@@ -17,6 +17,7 @@ passes the name on (a `FileRef`), so a 25 MB table never passes through the MCP 
 from __future__ import annotations
 
 import hashlib
+import json
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Annotated, Any
@@ -103,6 +104,13 @@ class ArraySpec:
             return value
         if isinstance(value, dict) and "file" in value:
             return self._from_file(value["file"], roots, value.get("sha256"), name)
+        if isinstance(value, str) and value.lstrip().startswith("["):
+            # A list written as JSON text: what clients send for a field whose schema also
+            # admits a string (the MCP Inspector CLI does); never a file name (no suffix).
+            try:
+                value = json.loads(value)
+            except ValueError:
+                raise _fail(self._what() + " (the text is not valid JSON)") from None
         if isinstance(value, str):
             return self._from_file(value, roots, None, name)
         if isinstance(value, (list, tuple)):

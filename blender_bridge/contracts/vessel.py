@@ -18,31 +18,26 @@ MAX_SPINE = 1_000_000
 class BuildVesselArgs(Contract):
     spine: Annotated[np.ndarray, ArraySpec(cols=3, min_len=2, max_len=MAX_SPINE)] | None = Field(
         None,
-        description="Centre line [[x,y,z],...] (m) in order, or a .npy/.csv/.ply file. Or "
-        "spine_object.",
+        description="centre line (m), or a .npy/.csv/.ply file",
     )
-    spine_object: ObjectName | None = Field(
-        None, description="A curve object's name (e.g. from grow_path) as the centre line."
-    )
+    spine_object: ObjectName | None = Field(None, description="a curve's name, instead of spine")
     radius: float = Field(0.1, gt=0, le=1e4, allow_inf_nan=False, description="m")
     radii: Annotated[np.ndarray, ArraySpec(cols=None, max_len=MAX_SPINE, positive=True)] | None = (
-        Field(None, description="Per-point radius (m): a taper. Overrides radius.")
+        Field(None, description="per point (m), overrides radius")
     )
-    segments: int = Field(16, ge=3, le=512, description="Points around a circular section.")
+    segments: int = Field(16, ge=3, le=512, description="circle points")
     section: list[Point2] | None = Field(
         None,
         min_length=3,
         max_length=512,
-        description="Closed simple section polygon [[x,y],...], scaled by radius.",
+        description="polygon (x, y), times radius",
     )
-    closed: bool = Field(False, description="The spine is a loop.")
-    caps: bool | None = Field(None, description="Close the ends (default: unless closed).")
-    smooth: bool = Field(True, description="Smooth shading.")
-    tangent_mode: Literal["spline", "chord"] = Field(
-        "spline", description="chord: polylines with sharp corners."
-    )
+    closed: bool = Field(False, description="a loop")
+    caps: bool | None = Field(None, description="default: unless closed")
+    smooth: bool = Field(True, description="shading")
+    tangent_mode: Literal["spline", "chord"] = Field("spline", description="chord: sharp corners")
     builder: Literal["geometry_nodes", "numpy"] = Field(
-        "geometry_nodes", description="Blender's C++ layout (fast) or the core's arrays; same mesh."
+        "geometry_nodes", description="same mesh either way"
     )
     name: ObjectName = "Vessel"
 
@@ -53,11 +48,10 @@ class BuildVesselArgs(Contract):
                 "spine",
                 "give exactly one of spine (a list of points) or spine_object (a curve's name)",
             )
-        n = len(self.spine) if is_array(self.spine) else None
-        if n is not None and is_array(self.radii) and len(self.radii) != n:
-            raise FieldError(
-                "radii", f"needs one value per spine point ({n}), got {len(self.radii)}"
-            )
+        spine, radii = self.spine, self.radii
+        n = len(spine) if spine is not None and is_array(spine) else None
+        if n is not None and radii is not None and is_array(radii) and len(radii) != n:
+            raise FieldError("radii", f"needs one value per spine point ({n}), got {len(radii)}")
         if self.closed and self.caps:
             raise FieldError(
                 "caps", "a closed spine has no ends to cap; use caps=false with closed=true"

@@ -1,0 +1,94 @@
+"""tools/list fits a model's context: the byte budget, and every argument still typed.
+
+Measured as the client receives it (the SDK's in-memory client, compact JSON), the same way
+benchmarks/bench_listing.py reports it.
+"""
+
+from __future__ import annotations
+
+import json
+import tempfile
+from pathlib import Path
+from typing import Any
+
+import anyio
+import pytest
+from mcp import Client
+
+from server.app import create_server
+from server.bridge import Bridge
+from server.config import Settings
+from server.schema import LISTING_BUDGET, RESERVED_FOR_LATER, TOOL_BUDGET
+
+
+def compact(value: Any) -> int:
+    return len(json.dumps(value, separators=(",", ":"), ensure_ascii=False).encode("utf-8"))
+
+
+def listing(groups: list[str] | None = None) -> list[dict[str, Any]]:
+    async def go() -> list[dict[str, Any]]:
+        settings = Settings(out_dir=Path(tempfile.mkdtemp(prefix="bp_listing_")))
+        settings.tool_groups = groups
+        srv = create_server(settings, bridge=Bridge(settings))
+        async with Client(srv) as client:
+            tools = (await client.list_tools()).tools
+        return [t.model_dump(mode="json", by_alias=True, exclude_none=True) for t in tools]
+
+    return anyio.run(go)
+
+
+@pytest.fixture(scope="module")
+def tools() -> list[dict[str, Any]]:
+    return listing()
+
+
+def test_the_whole_listing_fits_its_budget_with_room_for_the_planned_tools(tools) -> None:
+    total = compact({"tools": tools})
+    assert total <= LISTING_BUDGET - RESERVED_FOR_LATER, (total, len(tools))
+
+
+def test_no_tool_is_over_its_budget(tools) -> None:
+    over = {t["name"]: compact(t) for t in tools if compact(t) > TOOL_BUDGET}
+    assert not over
+
+
+def _properties(schema: dict[str, Any], path: str = "") -> list[tuple[str, dict[str, Any]]]:
+    out = []
+    for name, prop in schema.get("properties", {}).items():
+        out.append((path + name, prop))
+        for alt in [prop, prop.get("items") or {}, *prop.get("anyOf", [])]:
+            if isinstance(alt, dict) and "properties" in alt:
+                out.extend(_properties(alt, f"{path}{name}."))
+    return out
+
+
+def test_every_argument_keeps_its_type_and_numbers_say_their_limits(tools) -> None:
+    for t in tools:
+        schema = t["inputSchema"]
+        assert schema.get("additionalProperties") is False, t["name"]
+        for name, prop in _properties(schema):
+            typed = any(k in prop for k in ("type", "enum", "const", "anyOf", "oneOf"))
+            assert typed, (t["name"], name, prop)
+            assert "title" not in prop and "prefixItems" not in prop, (t["name"], name)
+            if prop.get("type") in ("number", "integer"):
+                bounded = {"minimum", "exclusiveMinimum", "maximum", "exclusiveMaximum"}
+                assert bounded & set(prop) or "description" in prop, (t["name"], name, prop)
+
+
+def test_structured_output_stays_declared(tools) -> None:
+    for t in tools:
+        out = t.get("outputSchema")
+        assert out and out["type"] == "object" and out["properties"], t["name"]
+
+
+def test_tool_groups_list_only_their_tools() -> None:
+    kinematic = {t["name"] for t in listing(["kinematic"])}
+    assert "build_vessel" in kinematic and "grow_path" in kinematic
+    assert "add_cavity" not in kinematic and "scene_info" not in kinematic
+    both = {t["name"] for t in listing(["kinematic", "scene"])}
+    assert kinematic < both and "scene_info" in both
+
+
+def test_an_unknown_tool_group_is_refused_naming_the_groups() -> None:
+    with pytest.raises(ValueError, match=r"unknown tool group.*groups: .*kinematic"):
+        listing(["kinematics"])
