@@ -12,9 +12,18 @@ from .errors import InvalidInput, LimitExceeded
 #: Default cap on the vertices one result may hold (configurable per call by the bridge).
 DEFAULT_MAX_VERTICES = 5_000_000
 
+#: Largest coordinate magnitude a curve accepts: far beyond any scene (Blender keeps float32
+#: coordinates, which lose all useful precision long before), and low enough that squared
+#: lengths and the fourth powers of chord lengths in the tangent stencil stay finite in
+#: float64 (1e12 ** 4 = 1e48), where 1e300 overflows to inf and NaN.
+MAX_COORDINATE = 1e12
 
-def points(value: Any, field: str, min_count: int = 1, dims: int = 3) -> np.ndarray:
-    """value as a finite float64 array (n, dims) with n >= min_count."""
+
+def points(
+    value: Any, field: str, min_count: int = 1, dims: int = 3, max_abs: float | None = None
+) -> np.ndarray:
+    """value as a finite float64 array (n, dims) with n >= min_count (and every coordinate
+    at most max_abs in magnitude, when given)."""
     try:
         arr = np.asarray(value, dtype=np.float64)
     except (TypeError, ValueError) as exc:
@@ -26,6 +35,15 @@ def points(value: Any, field: str, min_count: int = 1, dims: int = 3) -> np.ndar
     bad = ~np.isfinite(arr).all(axis=1)
     if bad.any():
         raise InvalidInput(f"{field}[{int(np.argmax(bad))}]", "coordinates must be finite numbers")
+    if max_abs is not None:
+        big = (np.abs(arr) > max_abs).any(axis=1)
+        if big.any():
+            i = int(np.argmax(big))
+            raise InvalidInput(
+                f"{field}[{i}]",
+                f"coordinates must be below {max_abs:g} in magnitude, got "
+                f"{float(np.abs(arr[i]).max()):g}",
+            )
     return arr
 
 

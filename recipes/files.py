@@ -21,6 +21,44 @@ TABLE_SUFFIXES = (".npy", ".csv", ".ply")
 MAX_TABLE_BYTES = 256 << 20
 
 
+#: Longest file name (one path component) in bytes on the file systems we write to.
+MAX_NAME_BYTES = 255
+#: Characters Windows refuses in a file name (besides control characters) and its reserved
+#: device names.
+_WINDOWS_BAD = frozenset('<>:"|?*')
+_WINDOWS_RESERVED = frozenset(
+    ["CON", "PRN", "AUX", "NUL"] + [f"{d}{i}" for d in ("COM", "LPT") for i in range(1, 10)]
+)
+
+
+def path_problem(rel: str, windows: bool = os.name == "nt") -> str | None:
+    """Why rel cannot name a file on this platform, or None: a NUL or another control
+    character, characters the file system's encoding cannot write, a name over
+    MAX_NAME_BYTES, and on Windows its refused characters and device names. Checked before
+    the path reaches the OS, which raises ValueError or OSError for these."""
+    if "\x00" in rel:
+        return "contains a NUL character (\\x00), which no file path may hold"
+    control = next((c for c in rel if ord(c) < 32), None)
+    if control is not None:
+        return f"contains the control character {control!r}; file paths must not"
+    names = rel.replace("\\", "/").split("/") if windows else rel.split("/")
+    for i, name in enumerate(names):
+        try:
+            size = len(os.fsencode(name))
+        except UnicodeEncodeError as exc:
+            return f"contains {name[exc.start : exc.end]!r}, which no file name here may hold"
+        if size > MAX_NAME_BYTES:
+            return f"has a name of {size} bytes; a file name is at most {MAX_NAME_BYTES} bytes"
+        if not windows or (i == 0 and len(name) == 2 and name[1] == ":"):
+            continue  # a drive ("C:") is an absolute path, refused by the caller
+        bad = sorted({c for c in name if c in _WINDOWS_BAD})
+        if bad:
+            return f"contains {''.join(bad)!r}, which Windows does not allow in a file name"
+        if name.split(".")[0].strip().upper() in _WINDOWS_RESERVED:
+            return f"uses {name!r}, a device name Windows reserves"
+    return None
+
+
 def confined(roots: Sequence[Path], relative: object, suffixes: Sequence[str], field: str) -> Path:
     """`root / relative` for the first root where it exists (else under the first root).
 
@@ -30,8 +68,9 @@ def confined(roots: Sequence[Path], relative: object, suffixes: Sequence[str], f
     """
     if not isinstance(relative, str) or not relative.strip():
         raise InvalidInput(field, "must be a non-empty relative file path")
-    if any(ord(c) < 32 for c in relative):
-        raise InvalidInput(field, "must not contain NUL or other control characters")
+    problem = path_problem(relative)
+    if problem:
+        raise InvalidInput(field, problem)
     rel = Path(relative)
     if rel.is_absolute():
         raise InvalidInput(field, "must be relative to the output or import directory")

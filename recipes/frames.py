@@ -204,6 +204,7 @@ def rotation_minimizing_frames(
     tangents: np.ndarray | None = None,
     initial_normal: np.ndarray | None = None,
     tangent_mode: str = "spline",
+    field: str = "spine",
 ) -> Frames:
     """Rotation-minimizing frames at every point of a polyline.
 
@@ -216,10 +217,11 @@ def rotation_minimizing_frames(
     tangent_mode:   "spline" (local sixth-order interpolant in chord length, accurate on
                     smooth curves) or
                     "chord" (bisector of adjacent chords, for polylines with sharp corners).
+    field:          the caller's name for points, used in errors about them.
     Returns Frames with (n, 3) float64 arrays.
     """
-    pts = checks.points(points, "spine", min_count=3 if closed else 2)
-    validate_spine(pts, closed)
+    pts = checks.points(points, field, min_count=3 if closed else 2, max_abs=checks.MAX_COORDINATE)
+    validate_spine(pts, closed, field)
     if tangents is None:
         if tangent_mode == "spline":
             tan = stencil_tangents(pts, closed)
@@ -232,9 +234,14 @@ def rotation_minimizing_frames(
         if len(tan) != len(pts):
             raise InvalidInput("tangents", f"needs {len(pts)} tangents, got {len(tan)}")
 
+    if not np.isfinite(tan).all():
+        i = int(np.argmax(~np.isfinite(tan).all(axis=1)))
+        raise InvalidInput(f"{field}[{i}]", "has no computable direction here")
     r0 = _initial_normal(tan[0]) if initial_normal is None else np.asarray(initial_normal, float)
     r0 = _normalize(r0 - np.dot(r0, tan[0]) * tan[0])
     if not np.isfinite(r0).all() or np.linalg.norm(r0) < 0.5:
+        if initial_normal is None:  # our own choice of normal: the curve is at fault
+            raise InvalidInput(f"{field}[0]", "has no computable direction at its start")
         raise InvalidInput("initial_normal", "must not be parallel to the first tangent")
 
     if closed:
@@ -278,7 +285,7 @@ def _rotate_about(v: np.ndarray, axis: np.ndarray, angle: np.ndarray) -> np.ndar
     return v * c + np.cross(axis, v) * s + axis * dot * (1.0 - c)
 
 
-def validate_spine(pts: np.ndarray, closed: bool) -> None:
+def validate_spine(pts: np.ndarray, closed: bool, field: str = "spine") -> None:
     """Refuse repeated consecutive points (they have no direction); field names the index."""
     seg = np.linalg.norm(np.diff(pts, axis=0), axis=1)
     extent = float((pts.max(axis=0) - pts.min(axis=0)).max()) if len(pts) else 0.0
@@ -287,10 +294,10 @@ def validate_spine(pts: np.ndarray, closed: bool) -> None:
     if bad.any():
         i = int(np.argmax(bad)) + 1
         raise InvalidInput(
-            f"spine[{i}]", "repeats the previous point; consecutive points must differ"
+            f"{field}[{i}]", "repeats the previous point; consecutive points must differ"
         )
     if closed and np.linalg.norm(pts[-1] - pts[0]) <= tol:
         raise InvalidInput(
-            f"spine[{len(pts) - 1}]",
-            "repeats spine[0]; for closed=True give each point once (the loop closes itself)",
+            f"{field}[{len(pts) - 1}]",
+            f"repeats {field}[0]; for closed=True give each point once (the loop closes itself)",
         )

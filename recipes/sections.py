@@ -86,16 +86,24 @@ def polygon(value: object, field: str = "section") -> np.ndarray:
     if (seg == 0.0).any():
         i = int(np.argmax(seg == 0.0))
         raise InvalidInput(f"{field}[{(i + 1) % len(poly)}]", "repeats the previous point")
-    area = signed_area(poly)
     extent = float(np.ptp(poly, axis=0).max())
-    if abs(area) <= 1e-12 * extent * extent:
+    # Collinear points, told apart from a polygon whose signed area cancels out (a bow tie:
+    # its two loops have opposite orientation, so the shoelace sum is zero although neither
+    # loop is flat): the second singular value of the centred points is their spread off the
+    # best-fitting line.
+    spread = np.linalg.svd(poly - poly.mean(axis=0), compute_uv=False)[-1]
+    if spread <= 1e-12 * extent * np.sqrt(len(poly)):
         raise InvalidInput(field, "has zero area (all points on a line)")
     cross = _segments_cross(poly)
     if cross.any():
         i, j = np.argwhere(cross)[0]
+        k = len(poly)
         raise InvalidInput(
             field,
-            f"is not a simple polygon: edge {i}->{(i + 1) % len(poly)} crosses edge "
-            f"{j}->{(j + 1) % len(poly)}",
+            f"crosses itself: edge {i}->{(i + 1) % k} crosses edge {j}->{(j + 1) % k}; a "
+            "section must be a simple polygon (its points in order around the outline)",
         )
+    area = signed_area(poly)
+    if abs(area) <= 1e-12 * extent * extent:  # not reached by a simple, non-flat polygon
+        raise InvalidInput(field, "has zero area")
     return poly if area > 0 else poly[::-1].copy()

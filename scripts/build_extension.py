@@ -7,8 +7,20 @@ What goes in (Blender installs each listed wheel into its extensions site-packag
   wheels below;
 - our own code as a pure-Python wheel (`pip wheel . --no-deps`: recipes, blender_bridge,
   server), built from a clean copy of the sources so stale build files never leak in;
-- scipy for each Blender Python: cp311 (Blender 4.2 to 5.0, numpy 1.26) and cp313 (Blender
-  5.1 and later, numpy 2). numpy is not bundled: Blender ships its own.
+- the third-party wheels in BUNDLED, each pinned to one exact version, downloaded with
+  `--no-deps` (so BUNDLED itself must be closed under their requirements):
+  - scipy, which the recipes need (Blender ships numpy but no scipy);
+  - pydantic with pydantic_core, annotated_types, typing_extensions and typing_inspection:
+    the bridge validates every request with the same pydantic contracts as the MCP server
+    (blender_bridge.contracts), so Blender must have pydantic too. The pins are the versions
+    the development venv runs, so the server and the bridge validate with the same code;
+    pydantic 2.14.4 itself requires pydantic_core==2.50.5 exactly.
+  Binary wheels (scipy, pydantic_core) come once per Blender Python and platform: cp311
+  (Blender 4.2 to 5.0, numpy 1.26) and cp313 (Blender 5.1 and later, numpy 2); pure ones once.
+  numpy is not bundled: Blender ships its own. Blender 5.2 also has its own typing_extensions
+  (its extensions add-on imports cattrs at startup; 5.0 does not): in the session where our
+  wheels arrive after startup (the one that installs or enables the extension) pydantic runs
+  on that copy; from the next start on the extensions' site-packages come first, ours wins.
 
 Downloads are cached under .cache/extension-wheels/, so a second build needs no network.
 The zip is made and checked by Blender's own extension CLI (blender_ext.py, found in the
@@ -27,6 +39,7 @@ import subprocess
 import sys
 import tempfile
 import tomllib
+from dataclasses import dataclass
 from pathlib import Path
 
 log = logging.getLogger("build_extension")
@@ -35,10 +48,37 @@ REPO = Path(__file__).resolve().parent.parent
 TEMPLATE_DIR = REPO / "blender_bridge" / "extension"
 DEFAULT_CACHE = REPO / ".cache" / "extension-wheels"
 
-#: scipy 1.16.3: wheels for cp311 and cp313 on every platform below, on manylinux2014
-#: (glibc 2.17); requires numpy >=1.25.2,<2.6, i.e. both Blender 5.0's numpy 1.26 and
-#: Blender 5.2's numpy 2.x. (1.17 needs glibc 2.28 and numpy >= 1.26.4.)
-SCIPY = "1.16.3"
+
+@dataclass(frozen=True)
+class Pin:
+    """A third-party distribution bundled at one exact version.
+
+    name is spelled as in its wheel filenames (lower case, underscores). binary: one wheel
+    per Blender Python and platform (cpXY-cpXY-<platform>); otherwise one py3-none-any wheel.
+    """
+
+    name: str
+    version: str
+    binary: bool = False
+
+
+#: What the extension bundles (see the module docstring for why).
+BUNDLED = (
+    # scipy 1.16.3: wheels for cp311 and cp313 on every platform below, on manylinux2014
+    # (glibc 2.17); requires numpy >=1.25.2,<2.6, i.e. both Blender 5.0's numpy 1.26 and
+    # Blender 5.2's numpy 2.x. (1.17 needs glibc 2.28 and numpy >= 1.26.4.)
+    Pin("scipy", "1.16.3", binary=True),
+    # pydantic 2.14.4 requires pydantic-core==2.50.5, annotated-types>=0.6.0,
+    # typing-extensions>=4.16.0 and typing-inspection>=0.4.4; all need Python >= 3.10.
+    Pin("pydantic", "2.14.4"),
+    # pydantic_core 2.50.5 has cp311 and cp313 wheels for every platform below:
+    # manylinux2014 (glibc 2.17) x86_64, win_amd64, macosx_11_0_arm64, macosx_10_12_x86_64.
+    Pin("pydantic_core", "2.50.5", binary=True),
+    Pin("annotated_types", "0.8.0"),
+    Pin("typing_extensions", "4.16.0"),
+    Pin("typing_inspection", "0.4.5"),
+)
+
 #: Blender's Python versions: 3.11 for Blender 4.2-5.0, 3.13 for 5.1 and later.
 PYTHONS = ("3.11", "3.13")
 #: Blender platform -> (pip --platform tag, how a wheel filename for it starts/ends).
@@ -103,21 +143,29 @@ def _cached(cache: Path, pattern: str, platform: str | None = None) -> Path | No
     return None
 
 
-def scipy_wheel(cache: Path, python: str, platform: str) -> Path:
-    """The scipy wheel for one Python and platform, from the cache or downloaded into it."""
+def fetch_wheel(cache: Path, pin: Pin, python: str, platform: str) -> Path:
+    """pin's wheel for one Blender Python and platform, from the cache or downloaded into it.
+
+    A pure pin has one wheel for every Python and platform: the same file whatever is asked.
+    """
     abi = "cp" + python.replace(".", "")
-    pattern = f"scipy-{SCIPY}-{abi}-{abi}-*.whl"
-    hit = _cached(cache, pattern, platform)
+    if pin.binary:
+        pattern, where = f"{pin.name}-{pin.version}-{abi}-{abi}-*.whl", platform
+        what = f"{pin.name} {pin.version} for {abi} {platform}"
+    else:
+        pattern, where = f"{pin.name}-{pin.version}-*-none-any.whl", None
+        what = f"{pin.name} {pin.version} (pure Python)"
+    hit = _cached(cache, pattern, where)
     if hit is not None:
         return hit
-    log.info("downloading scipy %s for Python %s on %s", SCIPY, python, platform)
+    log.info("downloading %s", what)
     run(
         [
             sys.executable,
             "-m",
             "pip",
             "download",
-            f"scipy=={SCIPY}",
+            f"{pin.name}=={pin.version}",
             "--only-binary=:all:",
             "--no-deps",
             "--python-version",
@@ -132,12 +180,23 @@ def scipy_wheel(cache: Path, python: str, platform: str) -> Path:
             str(cache),
             "--quiet",
         ],
-        f"downloading scipy {SCIPY} for {abi} {platform}",
+        f"downloading {what}",
     )
-    hit = _cached(cache, pattern, platform)
+    hit = _cached(cache, pattern, where)
     if hit is None:
-        raise BuildError(f"pip downloaded no scipy {SCIPY} wheel for {abi} {platform}")
+        kind = f"{abi}-{abi}" if pin.binary else "pure-Python (none-any)"
+        raise BuildError(f"pip downloaded no {kind} wheel of {what} into {cache}")
     return hit
+
+
+def bundled_wheels(cache: Path, platforms: list[str]) -> list[Path]:
+    """Every BUNDLED wheel the platforms need: binary ones per Python and platform, pure once."""
+    wheels: dict[Path, None] = {}
+    for pin in BUNDLED:
+        for platform in platforms:
+            for python in PYTHONS:
+                wheels[fetch_wheel(cache, pin, python, platform)] = None
+    return list(wheels)
 
 
 def project_wheel(cache: Path, dest: Path) -> Path:
@@ -224,11 +283,9 @@ def build(out: Path, cache: Path, platforms: list[str], blender_ext: str | None)
         wheel_dir.mkdir(parents=True)
         shutil.copy2(TEMPLATE_DIR / "__init__.py", stage / "__init__.py")
         wheels = [project_wheel(cache, wheel_dir)]
-        for platform in platforms:
-            for python in PYTHONS:
-                wheel = scipy_wheel(cache, python, platform)
-                shutil.copy2(wheel, wheel_dir / wheel.name)
-                wheels.append(wheel_dir / wheel.name)
+        for wheel in bundled_wheels(cache, platforms):
+            shutil.copy2(wheel, wheel_dir / wheel.name)
+            wheels.append(wheel_dir / wheel.name)
         write_manifest(stage, version, platforms, [w.name for w in wheels])
         before = {p.name for p in out.glob("*.zip")}
         cmd = [sys.executable, str(cli), "build", "--source-dir", str(stage)]
@@ -258,8 +315,8 @@ def main(argv: list[str] | None = None) -> int:
         "--platform",
         action="append",
         choices=sorted(PLATFORMS),
-        help="Blender platform to bundle scipy for (repeatable; default linux-x64). Several "
-        "give one zip per platform.",
+        help="Blender platform to bundle binary wheels for (repeatable; default linux-x64). "
+        "Several give one zip per platform.",
     )
     p.add_argument("--blender-ext", help="path to Blender's blender_ext.py (default: bpy's)")
     p.add_argument("-v", "--verbose", action="store_true")

@@ -29,7 +29,9 @@ Procedural modeling in a real Blender. Units are metres. Typical loop: build a s
 look at render_preview, fix with edit_object (re-runs the recorded call with a few arguments
 changed), then export_scene. Errors name the field and the limit; a failed call leaves the scene
 unchanged. Which technique fits a request: suggest_technique, pages at technique://index.
-A tool's full manual (method, caveats, result fields): the resource tool://NAME."""
+A tool's full manual (method, caveats, result fields): the resource tool://NAME. Every tool
+takes timeout_s: the call's time limit in seconds (default the tool's own, capped by the
+server's BP_CALL_TIMEOUT); when it passes, the bridge is restarted with the scene restored."""
 
 
 def load_tools() -> None:
@@ -40,7 +42,9 @@ def load_tools() -> None:
 
 def selected_tools(settings: Settings) -> list[ToolSpec]:
     """The tools this server lists: every group, or those named by --tools / BP_TOOLS.
-    execute_blender_code only when enabled (BP_ALLOW_CODE=1, --allow-code)."""
+    execute_blender_code only when enabled (BP_ALLOW_CODE=1, --allow-code); tools only an
+    interactive Blender answers (viewport_screenshot) only when attached to a bridge, since
+    the headless Blender the server starts has no viewport."""
     load_tools()
     known = {spec.group for spec in TOOLS.values()}
     wanted = settings.tool_groups
@@ -52,6 +56,7 @@ def selected_tools(settings: Settings) -> list[ToolSpec]:
         spec
         for spec in TOOLS.values()
         if (spec.name != CODE_TOOL or settings.allow_code)
+        and (settings.attach or not spec.gui_only)
         and (wanted is None or "all" in wanted or spec.group in wanted)
     ]
 
@@ -63,12 +68,13 @@ def listed_description(doc: str) -> str:
 
 def listed_annotations(spec: ToolSpec) -> ToolAnnotations:
     """The MCP hints that differ from the spec's defaults (readOnly and idempotent default to
-    false; destructive and openWorld default to true, so they are always said)."""
+    false; destructive and openWorld default to true, so they are said)."""
     a = spec.annotations
     return ToolAnnotations(
         read_only_hint=a.read_only_hint or None,
         idempotent_hint=a.idempotent_hint or None,
-        destructive_hint=a.destructive_hint,
+        # Meaningful only for a tool that changes things (MCP: "if readOnlyHint is false").
+        destructive_hint=None if a.read_only_hint else a.destructive_hint,
         open_world_hint=False,
     )
 

@@ -183,12 +183,19 @@ class Bridge:
         timeout: float | None = None,
         on_progress: Callable[[dict[str, Any]], None] | None = None,
         cancelled: Callable[[], bool] | None = None,
+        retry: bool = False,
     ) -> tuple[dict[str, Any], dict[str, Any]]:
         """Run op (see BridgeClient.call for progress and cancellation); a bridge that dies
         meanwhile, or does not stop an operation that timed out or was cancelled, is replaced
-        (an owned one), with the scene restored from the journal."""
+        (an owned one), with the scene restored from the journal.
+
+        retry: op is read-only and idempotent, so when it meets a dead bridge that is then
+        restarted it is sent once more, to the fresh bridge, instead of failing with
+        bridge_crashed (a second crash is reported as usual). Leave it False for anything
+        that changes the scene: the caller must learn that the change may not have happened.
+        """
         with self._call_lock:
-            return self._call(op, args, attachments, timeout, on_progress, cancelled)
+            return self._call(op, args, attachments, timeout, on_progress, cancelled, retry)
 
     def _call(
         self,
@@ -198,34 +205,48 @@ class Bridge:
         timeout: float | None,
         on_progress: Callable[[dict[str, Any]], None] | None,
         cancelled: Callable[[], bool] | None,
+        retry: bool = False,
     ) -> tuple[dict[str, Any], dict[str, Any]]:
         if self.process is not None and self.process.starts and not self.process.alive():
             # It died between calls (killed, out of memory): restart now, and say so, since
-            # the scene this call would work on is gone.
+            # the scene this call would work on is gone (a read-only call just goes on).
             code = self.process.proc.returncode if self.process.proc else None
             self.restarts += 1
             self._ensure()
-            raise BridgeError(
-                protocol.BRIDGE_CRASHED,
-                f"the headless Blender had crashed (exit code {code}) since the last call; it "
-                f"has been restarted: {self._restored_text()} Retry the call.",
-            )
+            if not retry:
+                raise BridgeError(
+                    protocol.BRIDGE_CRASHED,
+                    f"the headless Blender had crashed (exit code {code}) since the last call; "
+                    f"it has been restarted: {self._restored_text()} Retry the call.",
+                )
+            log.warning("bridge had died (exit code %s); restarted, sending %s to it", code, op)
+            retry = False
         client = self._ensure()
         try:
             return client.call(op, args, attachments, timeout, on_progress, cancelled)
         except BridgeConnectionError as exc:
+            # BRIDGE_CRASHED from the client means the connection broke, which a dead bridge
+            # explains; any other type is a frame the bridge sent and we refused, so it lives.
+            lost = exc.etype == protocol.BRIDGE_CRASHED
             with self._lock:
                 client.close()
                 self.client = None
-                died = self.process is not None and not self.process.alive(grace=2.0)
+                died = self.process is not None and not self.process.alive(
+                    grace=2.0 if lost else 0.0
+                )
             if died:
                 log.warning("bridge died during %s; restarting", op)
                 self._restart()
+                if retry and self.process is not None and self.process.alive():
+                    log.warning("sending the read-only %s again, to the fresh bridge", op)
+                    return self._call(op, args, attachments, timeout, on_progress, cancelled)
                 raise BridgeError(
                     protocol.BRIDGE_CRASHED,
                     f"the headless Blender crashed during {op}; it has been restarted: "
                     f"{self._restored_text()} {op} did not complete; retry it if needed.",
                 ) from None
+            if lost:
+                raise self._connection_error(client, op, exc) from None
             raise BridgeError(exc.etype, exc.message, exc.field) from None
         except BridgeError as exc:
             stuck = exc.etype in (protocol.TIMEOUT, protocol.CANCELLED) and not exc.stopped
@@ -250,6 +271,35 @@ class Bridge:
                     stopped=False,
                 ) from None
             raise
+
+    def _connection_error(
+        self, client: BridgeClient, op: str, exc: BridgeConnectionError
+    ) -> BridgeError:
+        """The error for a connection that broke while the bridge did not die: bridge_crashed
+        only when an attached bridge no longer accepts connections (its process is not ours
+        to watch); otherwise protocol_error, and the next call reconnects."""
+        if self.process is not None:
+            pid = self.process.proc.pid if self.process.proc else None
+            return BridgeError(
+                protocol.PROTOCOL,
+                f"{exc.message}; the bridge itself is still running (pid {pid}), so nothing "
+                f"was restarted and the next call reconnects. {op} may not have completed.",
+                exc.field,
+            )
+        where = f"{client.host}:{client.port}"
+        if not client.reachable():
+            return BridgeError(
+                protocol.BRIDGE_CRASHED,
+                f"{exc.message}; the attached Blender at {where} no longer accepts "
+                "connections: it quit or crashed. Start its bridge again.",
+                exc.field,
+            )
+        return BridgeError(
+            protocol.PROTOCOL,
+            f"{exc.message}; the attached Blender at {where} still accepts connections, so "
+            f"the next call reconnects. {op} may not have completed.",
+            exc.field,
+        )
 
     def _restart(self) -> None:
         """Start a fresh child (it reopens the journal); a failed start is logged, and the

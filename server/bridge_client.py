@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import itertools
+import json
+import math
 import select
 import socket
 import threading
@@ -34,6 +36,88 @@ class BridgeError(Exception):
 
 class BridgeConnectionError(BridgeError):
     """The connection failed or broke: the bridge may have died."""
+
+
+def _encode_request(
+    rid: int, op: str, args: dict[str, Any], attachments: dict[str, Any] | None
+) -> list[bytes]:
+    """The frame parts of a request, or BridgeError naming what the wire refuses: a header
+    over MAX_HEADER_BYTES or a payload over MAX_PAYLOAD_BYTES (limit_exceeded, naming the
+    largest argument or attachment), a NaN or infinity (invalid_input, naming where it is).
+    """
+    header = {"id": rid, "op": op, "args": args}
+    try:
+        parts = protocol.encode(header, attachments)
+    except protocol.ProtocolError as exc:
+        if "exceeds" not in str(exc):  # an attachment dtype the wire has no name for
+            raise BridgeError(protocol.INTERNAL, f"{op}: {exc}") from None
+        sizes = {k: _json_size(v) for k, v in args.items()}
+        total = _json_size(args)
+        field = max(sizes, key=sizes.__getitem__) if sizes else None
+        largest = f"; {field!r} alone takes {sizes[field]:,}" if field else ""
+        raise BridgeError(
+            protocol.LIMIT_EXCEEDED,
+            f"the request is too large to send to the bridge: the arguments of {op} take "
+            f"{total:,} bytes as JSON, over the limit of {protocol.MAX_HEADER_BYTES:,} bytes "
+            f"for one request{largest}. Send less per call (fewer points, or split the work "
+            "into several calls)",
+            field,
+        ) from None
+    except ValueError as exc:  # NaN or infinity: JSON has no way to write them
+        raise BridgeError(
+            protocol.INVALID_INPUT,
+            f"holds a value that cannot be sent to the bridge ({exc}); use finite numbers",
+            _non_finite_at(args),
+        ) from None
+    except TypeError as exc:  # a value with no JSON form: the caller's bug, not the user's
+        raise BridgeError(
+            protocol.INTERNAL, f"the arguments of {op} cannot be sent: {exc}"
+        ) from None
+    payload = protocol.PREFIX.unpack(parts[0])[2]
+    if payload > protocol.MAX_PAYLOAD_BYTES:
+        sizes = {k: _nbytes(v) for k, v in (attachments or {}).items()}
+        field = max(sizes, key=sizes.__getitem__) if sizes else None
+        raise BridgeError(
+            protocol.LIMIT_EXCEEDED,
+            f"the request is too large to send to the bridge: the arrays of {op} take "
+            f"{payload:,} bytes, over the limit of {protocol.MAX_PAYLOAD_BYTES:,} bytes for "
+            "one request"
+            + (f"; {field!r} alone takes {sizes[field]:,}" if field else "")
+            + ". Send less per call",
+            field,
+        )
+    return parts
+
+
+def _json_size(value: Any) -> int:
+    try:
+        return len(json.dumps(value, separators=(",", ":")).encode("utf-8"))
+    except (TypeError, ValueError):
+        return 0
+
+
+def _nbytes(value: Any) -> int:
+    try:
+        return memoryview(value).nbytes
+    except TypeError:
+        return int(getattr(value, "nbytes", 0))
+
+
+def _non_finite_at(value: Any, path: str = "") -> str | None:
+    """Where in value the first NaN or infinity is, as a field path ("spine[3][1]")."""
+    if isinstance(value, float):
+        return None if math.isfinite(value) else (path or None)
+    if isinstance(value, dict):
+        for k, v in value.items():
+            found = _non_finite_at(v, f"{path}.{k}" if path else str(k))
+            if found:
+                return found
+    elif isinstance(value, (list, tuple)):
+        for i, v in enumerate(value):
+            found = _non_finite_at(v, f"{path}[{i}]")
+            if found:
+                return found
+    return None
 
 
 class BridgeClient:
@@ -73,6 +157,14 @@ class BridgeClient:
             )
         return sock
 
+    def reachable(self, timeout: float = 2.0) -> bool:
+        """Whether the bridge still accepts connections (a probe: nothing is sent)."""
+        try:
+            socket.create_connection((self.host, self.port), timeout=timeout).close()
+        except OSError:
+            return False
+        return True
+
     def close(self) -> None:
         with self._lock:
             if self._sock is not None:
@@ -100,18 +192,33 @@ class BridgeClient:
         """
         limit = timeout or self.timeout
         with self._lock:
+            rid = next(self._ids)
+            # Encoded before anything is sent: a request the wire refuses (too large, NaN)
+            # is the caller's error, and the connection and the bridge stay as they are.
+            parts = _encode_request(rid, op, args or {}, attachments)
             if self._sock is None:
                 self._sock = self._connect()
             sock = self._sock
-            rid = next(self._ids)
             try:
                 sock.settimeout(limit)
-                protocol.send(sock, {"id": rid, "op": op, "args": args or {}}, attachments)
+                for part in parts:
+                    sock.sendall(part)
                 frame = self._await_reply(sock, rid, op, limit, on_progress, cancelled)
-            except (OSError, protocol.ProtocolError) as exc:
+            except (OSError, protocol.ConnectionClosed) as exc:
                 self._drop()
                 raise BridgeConnectionError(
                     protocol.BRIDGE_CRASHED, f"connection to the bridge lost during {op}: {exc}"
+                ) from None
+            except protocol.ProtocolError as exc:
+                # A reply frame we refuse to read (too large, malformed): the bridge sent it,
+                # so it is alive, but the rest of the frame is unread and the connection
+                # cannot be used again.
+                self._drop()
+                too_large = "exceeds" in str(exc)
+                raise BridgeConnectionError(
+                    protocol.LIMIT_EXCEEDED if too_large else protocol.PROTOCOL,
+                    f"the bridge's reply to {op} was refused: {exc}"
+                    + ("; ask for a smaller result" if too_large else ""),
                 ) from None
             except BridgeError as exc:
                 if isinstance(exc, BridgeConnectionError) or not exc.stopped:
@@ -162,6 +269,16 @@ class BridgeClient:
             # A frame has started: the rest must follow promptly.
             frame = protocol.recv(sock, body_timeout=BODY_TIMEOUT)
             h = frame.header
+            if h.get("id") is None and h.get("ok") is False:
+                # The bridge refused our frame itself (a protocol error) and closes the
+                # connection: pass on what it said.
+                err = h.get("error") or {}
+                raise BridgeConnectionError(
+                    err.get("type", protocol.PROTOCOL),
+                    f"the bridge refused the request for {op}: "
+                    f"{err.get('message', 'protocol error')}",
+                    err.get("field"),
+                )
             if h.get("id") != rid:
                 raise BridgeConnectionError(
                     protocol.PROTOCOL, f"reply id {h.get('id')} does not match request {rid}"

@@ -173,8 +173,10 @@ def resolve_urls(o: HttpOptions, port: int) -> tuple[Urls, AuthSettings] | str:
                 )
     try:
         auth = AuthSettings(
-            issuer_url=AnyHttpUrl(issuer.rstrip("/")),
-            resource_server_url=AnyHttpUrl(resource) if o.oauth and resource else None,
+            # Strings, as given: the SDK keeps them unnormalized (AnyHttpUrl would add a "/",
+            # and the issuer must match the metadata's byte for byte).
+            issuer_url=cast(AnyHttpUrl, issuer.rstrip("/")),
+            resource_server_url=cast(AnyHttpUrl, resource) if o.oauth else None,
             # Our tokens are all bound to `resource`: refuse any bound elsewhere.
             validate_token_resource=True if o.oauth else None,
             client_registration_options=ClientRegistrationOptions(enabled=True)

@@ -3,10 +3,11 @@
 from __future__ import annotations
 
 import io
-import os
 from pathlib import Path
 
 from PIL import Image, ImageDraw
+
+from recipes.files import path_problem
 
 #: MCP clients cap a message at about 1 MB and base64 adds a third: stay well under.
 MAX_IMAGE_BYTES = 600_000
@@ -47,41 +48,6 @@ def fit(png: bytes, max_bytes: int = MAX_IMAGE_BYTES) -> bytes:
         out = to_png(im)
         if len(out) <= max_bytes or im.size[0] <= 32:
             return out
-
-
-#: Longest file name (one path component) in bytes on the file systems we write to.
-MAX_NAME_BYTES = 255
-#: Characters Windows refuses in a file name (besides control characters) and its reserved
-#: device names.
-_WINDOWS_BAD = frozenset('<>:"|?*')
-_WINDOWS_RESERVED = frozenset(
-    ["CON", "PRN", "AUX", "NUL"] + [f"{d}{i}" for d in ("COM", "LPT") for i in range(1, 10)]
-)
-
-
-def path_problem(rel: str, windows: bool = os.name == "nt") -> str | None:
-    """Why rel cannot name a file on this platform, or None: a NUL character, characters
-    the file system's encoding cannot write, a name over MAX_NAME_BYTES, and on Windows its
-    refused characters and device names. Checked before the path reaches the OS, which
-    raises ValueError or OSError for these."""
-    if "\x00" in rel:
-        return "contains a NUL character (\\x00), which no file path may hold"
-    names = rel.replace("\\", "/").split("/") if windows else rel.split("/")
-    for i, name in enumerate(names):
-        try:
-            size = len(os.fsencode(name))
-        except UnicodeEncodeError as exc:
-            return f"contains {name[exc.start : exc.end]!r}, which no file name here may hold"
-        if size > MAX_NAME_BYTES:
-            return f"has a name of {size} bytes; a file name is at most {MAX_NAME_BYTES} bytes"
-        if not windows or (i == 0 and len(name) == 2 and name[1] == ":"):
-            continue  # a drive ("C:") is an absolute path, refused by the caller
-        bad = sorted({c for c in name if c in _WINDOWS_BAD or ord(c) < 32})
-        if bad:
-            return f"contains {''.join(bad)!r}, which Windows does not allow in a file name"
-        if name.split(".")[0].strip().upper() in _WINDOWS_RESERVED:
-            return f"uses {name!r}, a device name Windows reserves"
-    return None
 
 
 def png_path_in(out_dir: Path, rel: str, field: str = "save_path") -> Path:

@@ -2,27 +2,18 @@
 
 from __future__ import annotations
 
-from typing import Annotated, Literal
-
-from pydantic import BaseModel, Field
+from pydantic import BaseModel
 
 from blender_bridge.contracts.base import FiniteFloat, ObjectName, Point2, Point3, PositiveFloat
+
+# Preview options shared by every tool that renders (declared with render_preview's contract).
+from blender_bridge.contracts.render import CyclesSamples, PngSavePath, RenderEngine
 from blender_bridge.contracts.results import MeshStats, ObjectResult
 
 __all__ = [
-    "FiniteFloat", "MeshStats", "ObjectName", "ObjectResult", "Point2", "Point3",
-    "PositiveFloat", "summarize",
+    "CyclesSamples", "FiniteFloat", "MeshStats", "ObjectName", "ObjectResult", "PngSavePath",
+    "Point2", "Point3", "PositiveFloat", "RenderEngine", "summarize",
 ]  # fmt: skip
-
-# Preview options shared by every tool that renders.
-RenderEngine = Annotated[
-    Literal["workbench", "cycles"],
-    Field(description="Workbench (fast, ~0.2 s) or Cycles CPU (realistic, slower)."),
-]
-CyclesSamples = Annotated[int, Field(ge=1, le=256, description="Cycles samples per pixel.")]
-PngSavePath = Annotated[
-    str | None, Field(description="Also write the PNG here, relative to the output directory.")
-]
 
 
 class ToolErrorInfo(BaseModel):

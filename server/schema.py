@@ -5,12 +5,13 @@ A model's generated schema repeats a `title` on every property, writes each 3-ve
 nested models behind `$ref`s; across 28 tools that was ~190 kB (~50,000 tokens) that every
 conversation paid before its first call. What stays here: types, units (in the short
 descriptions), limits, enums, defaults and required fields, nested models inlined with
-`additionalProperties: false`. The output schema lists the result's top-level fields and their
-types; the full result model is in the `tool://NAME` resource.
+`additionalProperties: false`. The output schema says "an object"; the full result model is
+in the `tool://NAME` resource.
 """
 
 from __future__ import annotations
 
+import json
 from typing import Any
 
 from pydantic import BaseModel
@@ -21,29 +22,103 @@ _DROP = {"title", "examples", "discriminator"}
 #: tokens), the tools that later issues add included; no single tool more than TOOL_BUDGET.
 LISTING_BUDGET = 40_000
 TOOL_BUDGET = 3_000
-#: Room kept in LISTING_BUDGET for the tools planned after these (composition, inspection,
-#: batch, L-systems: about 15 tools at ~800 bytes each).
-RESERVED_FOR_LATER = 12_000
 
 
 def input_schema(model: type[BaseModel]) -> dict[str, Any]:
     """The lean schema of an argument model (an object with its fields)."""
     raw = model.model_json_schema(mode="validation")
     defs = raw.pop("$defs", {})
-    return _lean(raw, defs)
+    lean = _lean(raw, defs)
+    for prop in lean.get("properties", {}).values():
+        _drop_nested_defaults(prop)
+    return share(lean)
+
+
+def _drop_nested_defaults(node: Any) -> None:
+    """Defaults of fields inside nested objects (an influence's weight...) go: the tool's
+    manual has them, and a model fills what it means to set."""
+    if isinstance(node, list):
+        for n in node:
+            _drop_nested_defaults(n)
+    elif isinstance(node, dict):
+        for prop in node.get("properties", {}).values():
+            prop.pop("default", None)
+        for key, value in node.items():
+            if key != "default":
+                _drop_nested_defaults(value)
+
+
+#: Keywords that say what one field is, not what its values look like: kept beside a $ref.
+_OWN = ("description", "default")
+#: Value schemas shorter than this (compact JSON) are never shared.
+_SHARE_MIN = 30
+
+
+def share(schema: dict[str, Any]) -> dict[str, Any]:
+    """Value schemas a tool repeats (a 3-vector in seven fields) written once under `$defs`
+    and referred to (`{"$ref": "#/$defs/v0", "description": "m"}`; JSON Schema 2020-12
+    applies a $ref beside other keywords)."""
+    seen: dict[str, int] = {}
+
+    def count(node: Any) -> None:
+        if isinstance(node, dict):
+            body = _body(node)
+            if body is not None:
+                seen[body] = seen.get(body, 0) + 1
+            for v in node.values():
+                count(v)
+        elif isinstance(node, list):
+            for v in node:
+                count(v)
+
+    count(schema.get("properties", {}))
+    # Worth it when the uses saved more than the definition costs: a ref is 21 bytes.
+    worth = [b for b, n in seen.items() if n > 1 and n * (len(b) - 21) > len(b) + 8]
+    shared = {b: f"v{i}" for i, b in enumerate(worth)}
+    if not shared:
+        return schema
+
+    def rewrite(node: Any) -> Any:
+        if isinstance(node, dict):
+            body = _body(node)
+            if body is not None and body in shared:
+                ref = {"$ref": f"#/$defs/{shared[body]}"}
+                return ref | {k: node[k] for k in _OWN if k in node}
+            return {k: rewrite(v) for k, v in node.items()}
+        if isinstance(node, list):
+            return [rewrite(v) for v in node]
+        return node
+
+    out = rewrite(schema)
+    # A shared schema inside another shared one was replaced with its container: keep only
+    # the definitions that are referred to.
+    text = json.dumps(out)
+    out["$defs"] = {
+        name: json.loads(body) for body, name in shared.items() if f'"#/$defs/{name}"' in text
+    }
+    return out
+
+
+def _body(node: dict[str, Any]) -> str | None:
+    """A field schema without its own keywords, as compact JSON, when it is worth sharing."""
+    if "type" not in node and "anyOf" not in node:
+        return None
+    body = json.dumps(
+        {k: v for k, v in node.items() if k not in _OWN}, separators=(",", ":"), sort_keys=True
+    )
+    return body if len(body) >= _SHARE_MIN else None
 
 
 def output_schema(model: type[BaseModel]) -> dict[str, Any]:
-    """The result's top-level fields with their JSON types (nested objects as "object"),
-    and the error record a failed call carries instead."""
-    raw = model.model_json_schema(mode="serialization")
-    defs = raw.pop("$defs", {})
-    props = {name: {"type": _types(node, defs)} for name, node in raw["properties"].items()}
-    # A failed call's structured content is {"error": {type, message, field}} and clients
-    # (the TypeScript SDK's, the Inspector) check it against this schema too: so no field is
-    # required, and "error" is one of the fields.
-    props["error"] = {"type": "object"}
-    return {"type": "object", "properties": props}
+    """The listed output schema: an object. The fields (and their descriptions) are in the
+    tool's `tool://NAME` manual; listing them here cost ~250 bytes a tool, for a model that
+    reads the summary line and the structured content itself. No field is required: a failed
+    call's structured content is {"error": {...}}, and clients (the TypeScript SDK's, the MCP
+    Inspector) check error results against this schema too."""
+    model.model_json_schema(
+        mode="serialization"
+    )  # a result model that cannot be serialized fails here
+    return {"type": "object"}
 
 
 def _resolve(node: dict[str, Any], defs: dict[str, Any]) -> dict[str, Any]:
@@ -54,24 +129,6 @@ def _resolve(node: dict[str, Any], defs: dict[str, Any]) -> dict[str, Any]:
     return _resolve(merged, defs)
 
 
-def _types(node: dict[str, Any], defs: dict[str, Any]) -> str | list[str]:
-    """The JSON type(s) a node admits, shallowly."""
-    node = _resolve(node, defs)
-    found: list[str] = []
-    for alt in node.get("anyOf", node.get("oneOf", [])):
-        t = _types(alt, defs)
-        for name in [t] if isinstance(t, str) else t:
-            if name not in found:
-                found.append(name)
-    if not found:
-        t = node.get("type")
-        if t is None:
-            found = ["object"] if "properties" in node else ["string", "number", "object"]
-        else:
-            found = [t] if isinstance(t, str) else list(t)
-    return found[0] if len(found) == 1 else found
-
-
 def _lean(node: Any, defs: dict[str, Any]) -> Any:
     if isinstance(node, list):
         return [_lean(n, defs) for n in node]
@@ -80,7 +137,11 @@ def _lean(node: Any, defs: dict[str, Any]) -> Any:
     node = _resolve(node, defs)
     out: dict[str, Any] = {}
     for key, value in node.items():
-        if key in _DROP or (key == "default" and value is None):
+        if (
+            key in _DROP
+            or (key == "default" and value in (None, []))
+            or (key == "description" and not value)
+        ):
             continue
         if key == "properties":
             out[key] = {name: _lean(v, defs) for name, v in value.items()}

@@ -27,7 +27,7 @@ from pydantic import GetCoreSchemaHandler, GetJsonSchemaHandler, ValidationInfo
 from pydantic_core import PydanticCustomError, core_schema
 
 from recipes.errors import InvalidInput
-from recipes.files import TABLE_SUFFIXES, confined, read_table, under
+from recipes.files import TABLE_SUFFIXES, confined, path_problem, read_table, under
 
 #: Recorded recipes keep arrays up to this many numbers inline; larger ones go to a file.
 INLINE_MAX = 192
@@ -178,8 +178,10 @@ class ArraySpec:
         if not isinstance(name, str):
             raise _fail("file must be a file name")
         if roots is None:  # the server: check the name's form, leave reading to the bridge
-            if not name.strip() or any(ord(c) < 32 for c in name) or Path(name).is_absolute():
-                raise _fail("must be a relative file name without control characters")
+            problem = path_problem(name) if name.strip() else "is empty"
+            if problem or Path(name).is_absolute():
+                raise _fail(f"a file name that {problem or 'is absolute'}; give one relative "
+                            "to the output or import directory")  # fmt: skip
             if Path(name).suffix.lower() not in TABLE_SUFFIXES:
                 raise _fail(f"a file must end in one of {', '.join(TABLE_SUFFIXES)}")
             ref = FileRef(name)

@@ -36,7 +36,8 @@ FiniteFloat = Annotated[float, Field(allow_inf_nan=False)]
 PositiveFloat = Annotated[float, Field(gt=0, allow_inf_nan=False)]
 Point3 = tuple[FiniteFloat, FiniteFloat, FiniteFloat]
 Point2 = tuple[FiniteFloat, FiniteFloat]
-ObjectName = Annotated[str, Field(min_length=1, max_length=63, description="object name")]
+# No description: the field's name says what the object is for (name, spine_object...).
+ObjectName = Annotated[str, Field(min_length=1, max_length=63)]
 
 
 def describe_validation_error(exc: ValidationError, prefix: str = "") -> tuple[str, str | None]:

@@ -50,16 +50,16 @@ from recipes.mesh import MeshArrays
 from recipes.meshops import triangulate
 
 from .. import protocol
-from ..dispatch import OpError, Request, operation
-from ..materials import (
-    CAVITY_COLOR,
-    check_color,
-    check_name,
-    color_of,
-    ensure_material,
-    material_names,
-    slot_of,
+from ..contracts.cavity import (
+    CUT_VIEWS,
+    AddCavityArgs,
+    AddEllipsoidArgs,
+    AssignCavityMaterialArgs,
+    CutawayArgs,
+    rgba,
 )
+from ..dispatch import REGISTRY, OpError, Request, operation, prepare
+from ..materials import CAVITY_COLOR, color_of, ensure_material, material_names, slot_of
 from ..meshes import create_object, mesh_arrays, read_mesh
 from ..scene import new_name, object_named, object_report, objects_named
 from .surface import (
@@ -71,11 +71,8 @@ from .surface import (
     swap_mesh,
     world_arrays,
 )
-from .vessel import max_vertices
 
-SOLVERS = ("MANIFOLD", "EXACT", "FLOAT")
 CAVITY_ATTR = "bp_cavity"
-MAX_CUTTER_SUBDIVISIONS = 5
 
 
 # ----------------------------------------------------------------------------- helpers
@@ -185,8 +182,6 @@ def carve(
     are not changed. before: base's world-space mesh_stats when the caller has them (a chain
     of carves passes the last result's). Raises InvalidInput for an open cutter and OpError
     when nothing was carved or nothing is left."""
-    if solver not in SOLVERS:
-        raise InvalidInput("solver", f"must be one of {list(SOLVERS)}, got {solver!r}")
     t0 = time.perf_counter()
     if before is None:
         before = mesh_stats(world_arrays(base, matrix))
@@ -337,36 +332,22 @@ def ellipsoid_cutter(
     return create_object(name, ellipsoid(center, semi_axes, rotation, subdivisions))
 
 
-def check_solver(value: Any, field: str = "solver") -> str:
-    if value not in SOLVERS:
-        raise InvalidInput(field, f"must be one of {list(SOLVERS)}, got {value!r}")
-    return value
-
-
 # ----------------------------------------------------------------------------- add_ellipsoid
 
 
-@operation("add_ellipsoid", mutating=True)
+@operation("add_ellipsoid", mutating=True, args=AddEllipsoidArgs)
 def add_ellipsoid(req: Request) -> dict[str, Any]:
     """A closed, outward-oriented ellipsoid object (recipes.ellipsoid, world space): a custom
     cutter for add_cavity, or a part of its own."""
-    a = req.args
-    center = checks.points([a.get("center", (0.0, 0.0, 0.0))], "center")[0]
-    semi = checks.positive_array(a.get("semi_axes"), "semi_axes", 3)
-    rot = rotation_matrix(a.get("rotation_deg"), "rotation_deg")
-    sub = checks.integer(a.get("subdivisions", 3), "subdivisions", 0, 6)
-    checks.vertex_cap(10 * 4**sub + 2, max_vertices(req), "subdivisions")
-    mat_name = a.get("material")
-    if mat_name is not None:
-        check_name(mat_name, "material")
-    color = check_color(a.get("color"), "color")
-    name = new_name(a.get("name"), "Ellipsoid")
-    mats = [ensure_material(mat_name, color)[0]] if mat_name is not None else None
+    a: AddEllipsoidArgs = req.params
+    checks.vertex_cap(10 * 4**a.subdivisions + 2, req.vertex_cap, "subdivisions")
+    rot = rotation_matrix(a.rotation_deg, "rotation_deg")
+    mats = [ensure_material(a.material, rgba(a.color))[0]] if a.material is not None else None
     obj = create_object(
-        name,
-        ellipsoid(center, semi, rot, sub),
+        new_name(a.name, "Ellipsoid"),
+        ellipsoid(a.center, a.semi_axes, rot, a.subdivisions),
         recipe=req.recipe(),
-        smooth=bool(a.get("smooth", True)),
+        smooth=a.smooth,
         materials=mats,
     )
     return object_report(obj)
@@ -375,49 +356,23 @@ def add_ellipsoid(req: Request) -> dict[str, Any]:
 # ----------------------------------------------------------------------------- add_cavity
 
 
-@operation("add_cavity", mutating=True)
+@operation("add_cavity", mutating=True, args=AddCavityArgs)
 def add_cavity(req: Request) -> dict[str, Any]:
     """Carve an ellipsoid (or a closed cutter object) out of the target; see module doc."""
-    a = req.args
-    obj = mesh_target(a.get("target"))
-    solver = check_solver(a.get("solver", "MANIFOLD"))
-    sub = checks.integer(a.get("subdivide_first", 0), "subdivide_first", 0, 3)
-    rel_tol = checks.number(a.get("rel_tol", 0.02), "rel_tol", 0.0, 1.0, lo_open=True)
-    require_enclosed = a.get("require_enclosed", False)
-    if not isinstance(require_enclosed, bool):
-        raise InvalidInput("require_enclosed", "must be true or false")
-    mat_name = a.get("material")
-    if mat_name is not None:
-        check_name(mat_name, "material")
-    color = check_color(a.get("color"), "color")
-    if color is not None and mat_name is None:
-        raise InvalidInput("color", "needs material (the cavity material's name)")
-    cap = max_vertices(req)
-    cutter_name = a.get("cutter")
-    shape = [k for k in ("center", "semi_axes", "rotation_deg") if a.get(k) is not None]
-    if cutter_name is not None:
-        if shape:
-            raise InvalidInput(shape[0], "give either cutter (an object) or center + semi_axes")
-        cutter = object_named(cutter_name, "cutter")
-        if cutter == obj:
-            raise InvalidInput("cutter", "the cutter must be another object than the target")
+    a: AddCavityArgs = req.params
+    obj = mesh_target(a.target)
+    sub = a.subdivide_first
+    cap = req.vertex_cap
+    if a.cutter is not None:
+        cutter = object_named(a.cutter, "cutter")
         if cutter.type != "MESH":
             raise InvalidInput("cutter", f"{cutter.name!r} is a {cutter.type}, not a mesh")
         field = "cutter"
         n_cut = len(cutter.data.vertices)
     else:
-        if a.get("center") is None:
-            raise InvalidInput("center", "needed (or give cutter, a closed object)")
-        if a.get("semi_axes") is None:
-            raise InvalidInput("semi_axes", "needed: three semi-axes (m) > 0")
-        center = checks.points([a["center"]], "center")[0]
-        semi = checks.positive_array(a["semi_axes"], "semi_axes", 3)
-        rot = rotation_matrix(a.get("rotation_deg"), "rotation_deg")
-        csub = checks.integer(
-            a.get("cutter_subdivisions", 3), "cutter_subdivisions", 0, MAX_CUTTER_SUBDIVISIONS
-        )
+        rot = rotation_matrix(a.rotation_deg, "rotation_deg")
         field = "center"
-        n_cut = 10 * 4**csub + 2
+        n_cut = 10 * 4**a.cutter_subdivisions + 2
     base_arrays = mesh_arrays(obj.data)
     n_base = base_arrays.n_vertices
     if sub:
@@ -427,8 +382,8 @@ def add_cavity(req: Request) -> dict[str, Any]:
 
     # Everything is checked: build.
     material = None
-    if mat_name is not None:
-        material, _ = ensure_material(mat_name, color, CAVITY_COLOR)
+    if a.material is not None:
+        material, _ = ensure_material(a.material, rgba(a.color), CAVITY_COLOR)
     made_cutter = None
     base = obj.data
     sub_me = None
@@ -436,22 +391,22 @@ def add_cavity(req: Request) -> dict[str, Any]:
         if sub:
             sub_me = subdivided_mesh(obj.data, obj.matrix_world, sub)
             base = sub_me
-        if cutter_name is None:
-            made_cutter = ellipsoid_cutter(center, semi, rot, csub)
+        if a.cutter is None:
+            made_cutter = ellipsoid_cutter(a.center, a.semi_axes, rot, a.cutter_subdivisions)
             cutter = made_cutter
         new_me, rep, _ = carve(
             base,
             obj.matrix_world,
             cutter,
-            solver,
+            a.solver,
             material,
-            rel_tol,
+            a.rel_tol,
             field,
-            smooth_walls=smooth_target if cutter_name is None else None,
+            smooth_walls=smooth_target if a.cutter is None else None,
         )
     finally:
         _remove_object_and_mesh(made_cutter)
-    if require_enclosed and not rep["enclosed"]:
+    if a.require_enclosed and not rep["enclosed"]:
         raise OpError(
             protocol.INVALID_INPUT,
             f"the cavity is not enclosed ({rep['verdict']}: {rep['message']}); nothing changed",
@@ -460,7 +415,7 @@ def add_cavity(req: Request) -> dict[str, Any]:
     swap_mesh(obj, new_me)
     if sub_me is not None:
         bpy.data.meshes.remove(sub_me)
-    if cutter_name is not None:
+    if a.cutter is not None:
         rep["cutter_removed"] = cutter.name
         _remove_object_and_mesh(cutter)
     record_change(obj, req)
@@ -472,31 +427,20 @@ def add_cavity(req: Request) -> dict[str, Any]:
 
 # ----------------------------------------------------------------------------- materials
 
-RULES = ("cutter", "normal", "height")
 
-
-@operation("assign_cavity_material", mutating=True)
+@operation("assign_cavity_material", mutating=True, args=AssignCavityMaterialArgs)
 def assign_cavity_material(req: Request) -> dict[str, Any]:
     """Give cavity walls their own material slot: the faces add_cavity recorded (rule
     'cutter'), or the catalogue's heuristics: normal toward a centre, or below a height."""
-    a = req.args
-    obj = mesh_target(a.get("target"))
-    mat_name = check_name(a.get("material", "endocardium"), "material")
-    color = check_color(a.get("color"), "color")
-    rule = a.get("rule", "cutter")
-    if rule not in RULES:
-        raise InvalidInput("rule", f"must be one of {list(RULES)}, got {rule!r}")
-    base_name = a.get("base_material")
-    if base_name is not None:
-        check_name(base_name, "base_material")
+    a: AssignCavityMaterialArgs = req.params
+    obj = mesh_target(a.target)
+    rule = a.rule
+    color = rgba(a.color)
     me = obj.data
     if rule == "cutter":
         ids = cavity_ids(me)
-        want = a.get("cavities")
-        if want is not None:
-            if not isinstance(want, list) or not want:
-                raise InvalidInput("cavities", "must be a non-empty list of cavity ids")
-            wanted = [checks.integer(c, f"cavities[{i}]", 1, 2**31 - 1) for i, c in enumerate(want)]
+        if a.cavities is not None:
+            wanted = a.cavities
             present = set(np.unique(ids).tolist())
             for i, c in enumerate(wanted):
                 if c not in present:
@@ -516,22 +460,21 @@ def assign_cavity_material(req: Request) -> dict[str, Any]:
     else:
         arrays = read_mesh(obj, evaluated=False)
         if rule == "normal":
-            centre = a.get("center")
+            centre = a.center
             if centre is None:
                 st = mesh_stats(arrays)
                 centre = [(lo + hi) / 2 for lo, hi in zip(st["bbox_min"], st["bbox_max"])]
-            mask = cavity_faces_by_normal(arrays, centre, a.get("threshold", 0.3))
+            mask = cavity_faces_by_normal(arrays, centre, a.threshold)
         else:
-            if a.get("threshold_z") is None:
-                raise InvalidInput("threshold_z", "needed with rule='height' (m, world Z)")
-            mask = cavity_faces_by_height(arrays, a["threshold_z"])
+            mask = cavity_faces_by_height(arrays, a.threshold_z)
         if not mask.any():
             raise InvalidInput(
                 "threshold_z" if rule == "height" else "threshold",
                 f"no face matches rule {rule!r}: nothing to assign",
             )
     # Checked: change (material slots and indices only; nothing below can fail).
-    mat, created = ensure_material(mat_name, color, CAVITY_COLOR)
+    mat, created = ensure_material(a.material, color, CAVITY_COLOR)
+    base_name = a.base_material
     if not len(me.materials):
         base = ensure_material(base_name)[0] if base_name is not None else None
         me.materials.append(base)
@@ -562,8 +505,6 @@ def assign_cavity_material(req: Request) -> dict[str, Any]:
 
 # ----------------------------------------------------------------------------- cut-away
 
-#: axis -> (view facing the cut, sign of the removed half: the camera's side)
-CUT_VIEWS = {"x": ("side", 1.0), "y": ("front", -1.0), "z": ("top", 1.0)}
 AXES = {"x": 0, "y": 1, "z": 2}
 
 
@@ -598,14 +539,14 @@ def _flat_section(me: bpy.types.Mesh) -> None:
     me.update()
 
 
-@operation("cutaway_preview")
+@operation("cutaway_preview", args=CutawayArgs)
 def cutaway_preview(req: Request) -> dict[str, Any]:
     """Render objects cut by an axis plane (the half toward the camera removed, the section
     filled), so inner cavities show. Temporary objects only: the scene is not changed."""
     from .render import render_views
 
-    a = req.args
-    names = a.get("objects")
+    a: CutawayArgs = req.params
+    names = a.objects
     if names is None:
         objs = [o for o in bpy.context.scene.objects if o.type == "MESH"]
         if not objs:
@@ -615,16 +556,9 @@ def cutaway_preview(req: Request) -> dict[str, Any]:
         for i, o in enumerate(objs):
             if o.type != "MESH":
                 raise InvalidInput(f"objects[{i}]", f"{o.name!r} is a {o.type}, not a mesh")
-    axis_name = a.get("axis", "y")
-    if axis_name not in AXES:
-        raise InvalidInput("axis", f"must be one of {sorted(AXES)}, got {axis_name!r}")
+    axis_name = a.axis
     axis = AXES[axis_name]
-    primary, sign = CUT_VIEWS[axis_name]
-    view = a.get("view", "both")
-    views = {"section": [primary], "three_quarter": ["three_quarter"],
-             "both": [primary, "three_quarter"]}.get(view)  # fmt: skip
-    if views is None:
-        raise InvalidInput("view", f"must be 'section', 'three_quarter' or 'both', got {view!r}")
+    sign = CUT_VIEWS[axis_name][1]
 
     dg = bpy.context.evaluated_depsgraph_get()
     made: list[bpy.types.Object] = []
@@ -635,8 +569,7 @@ def cutaway_preview(req: Request) -> dict[str, Any]:
         allv = np.concatenate([m.vertices for m in arrays]).astype(np.float64)
         lo, hi = allv.min(axis=0), allv.max(axis=0)
         centre = (lo + hi) / 2
-        offset = a.get("offset")
-        offset = centre[axis] if offset is None else checks.number(offset, "offset")
+        offset = centre[axis] if a.offset is None else a.offset
         if not lo[axis] < offset < hi[axis]:
             raise InvalidInput(
                 "offset",
@@ -688,16 +621,17 @@ def cutaway_preview(req: Request) -> dict[str, Any]:
             op="render_views",
             args={
                 "objects": [t.name for t in cut_objs],
-                "views": views,
-                "size": a.get("size", 512),
-                "engine": a.get("engine", "workbench"),
-                "samples": a.get("samples", 16),
+                "views": a.views,
+                "size": a.size,
+                "engine": a.engine,
+                "samples": a.samples,
             },
             attachments={},
             settings=req.settings,
             out_attachments=req.out_attachments,
             channel=req.channel,  # the render's progress and cancel are this call's
         )
+        prepare(sub, REGISTRY["render_views"])  # its contract, where it has one
         res = render_views(sub)
     finally:
         for o in made:

@@ -20,11 +20,10 @@ from typing import Any
 import bpy
 
 from .. import protocol
+from ..contracts.code import MAX_NAMES, MAX_RESULT_BYTES, MAX_STDOUT, ExecuteCodeArgs
 from ..dispatch import OpError, Request, operation
 
 FILENAME = "<execute_blender_code>"
-MAX_STDOUT = 64_000  # characters of captured output returned (the tail is kept)
-MAX_RESULT_BYTES = 256_000  # JSON bytes of `result`; the reply header is capped at 1 MiB
 CODE_ERROR = "code_error"
 DISABLED = "disabled"
 
@@ -57,14 +56,13 @@ def _jsonable(value: Any) -> tuple[Any, bool]:
     return value, False
 
 
-@operation("execute_code", mutating=True)
+@operation("execute_code", mutating=True, args=ExecuteCodeArgs)
 def execute_code(req: Request) -> dict[str, Any]:
-    """Run req.args['code'] with bpy; return captured stdout, `result`, objects added/removed."""
+    """Run the snippet with bpy; return the tail of its stdout, `result`, objects added and
+    removed (the first MAX_NAMES of each, and their counts)."""
     if not req.settings.allow_code:
         raise OpError(DISABLED, HOW_TO_ENABLE, "code")
-    code = req.args.get("code")
-    if not isinstance(code, str) or not code.strip():
-        raise OpError(protocol.INVALID_INPUT, "must be non-empty Python source", "code")
+    code = req.params.code
     try:
         compiled = compile(code, FILENAME, "exec")
     except SyntaxError as exc:
@@ -96,14 +94,18 @@ def execute_code(req: Request) -> dict[str, Any]:
         raise OpError(
             protocol.LIMIT_EXCEEDED,
             f"`result` is {size:,} bytes of JSON, over {MAX_RESULT_BYTES:,}: return a summary "
-            "(counts, names) and write bulky data to a file with export_scene",
+            "(counts, names) and write bulky data to a file under the output directory "
+            f"({req.settings.out_dir})",
             "result",
         )
     after = {o.name for o in bpy.context.scene.objects}
+    created, removed = sorted(after - before), sorted(before - after)
     return {
         "stdout": _tail(out.getvalue()),
         "result": result,
         "result_is_repr": is_repr,
-        "created": sorted(after - before),
-        "removed": sorted(before - after),
+        "created": created[:MAX_NAMES],
+        "removed": removed[:MAX_NAMES],
+        "created_count": len(created),
+        "removed_count": len(removed),
     }

@@ -50,7 +50,7 @@ from mathutils import Vector
 from scipy.interpolate import make_interp_spline
 from scipy.spatial import cKDTree
 
-from recipes import checks, scatter
+from recipes import scatter
 from recipes.colonize import space_colonization
 from recipes.ellipsoid import ellipsoid
 from recipes.errors import InvalidInput
@@ -59,21 +59,12 @@ from recipes.murray import murray_radii, murray_residual
 from recipes.skeleton import tree_branches
 
 from .. import protocol
+from ..contracts.coronary import CoronaryArgs
 from ..dispatch import OpError, Request, operation
 from ..meshes import create_object, mesh_object, read_mesh, write_point_attribute
 from ..scene import new_name, object_report
 from .cavity import component_volumes, face_components
-from .graph import (
-    PARENT_ATTR,
-    SOLVERS,
-    _choice,
-    _flag,
-    mesh_of,
-    nearest_on_surface,
-    surface_tree,
-    thick_graph,
-)
-from .vessel import max_vertices
+from .graph import PARENT_ATTR, mesh_of, nearest_on_surface, surface_tree, thick_graph
 
 SOURCES = [
     "Dodge JT Jr, Brown BG, Bolson EL, Dodge HT. Lumen diameter of normal human coronary "
@@ -280,47 +271,20 @@ def _stand_in(req: Request) -> bpy.types.Object:
     )
 
 
-@operation("build_coronary_tree", mutating=True)
+@operation("build_coronary_tree", mutating=True, args=CoronaryArgs)
 def build_coronary_tree(req: Request) -> dict[str, Any]:
     """Attractors on the heart -> trunks -> space colonization -> Murray radii -> sweep ->
     one watertight mesh (module notes)."""
-    a = req.args
-    cap = max_vertices(req)
-
-    def num(key: str, default: float, lo: float, hi: float | None = None, open_lo=True) -> float:
-        v = a.get(key)
-        return checks.number(default if v is None else v, key, lo, hi, lo_open=open_lo)
-
-    def integer(key: str, default: int, lo: int, hi: int) -> int:
-        v = a.get(key)
-        return checks.integer(default if v is None else v, key, lo, hi)
-
-    n_att = integer("attractor_count", 1200, 10, 100_000)
-    seed = integer("attractor_seed", 0, 0, 2**63 - 1)
-    max_h = num("attractor_max_height", 0.66, 0.0, 1.0)
-    offset = num("surface_offset", 0.0015, 0.0, 0.02, open_lo=False)
-    step = num("step", 0.002, 0.0, 0.02)
-    di = num("influence_radius", 0.012, 0.0)
-    dk = num("kill_distance", 0.004, 0.0)
-    if dk >= di:
-        raise InvalidInput("kill_distance", f"must be < influence_radius ({di:g}), got {dk:g}")
-    iters = integer("max_iterations", 250, 1, 5000)
-    lm_len = num("lm_length", 0.010, 0.0, 0.04)
-    sprout = num("sprout_spacing", 0.006, 0.0, 0.05)
-    twig = num("min_twig_length", 0.005, 0.0, 0.05, open_lo=False)
-    defaults = {"LAD": 0.00185, "LCX": 0.0017, "RCA": 0.00195}
-    radius = {k: num(f"{k.lower()}_radius", d, 0.0, 0.01) for k, d in defaults.items()}
-    exponent = num("murray_exponent", 3.0, 1.0, 4.0, open_lo=False)
-    segments = integer("segments", 10, 3, 48)
-    smooth_it = integer("smooth_iterations", 1, 0, 4)
-    junctions = _flag(a, "junction_spheres", True)
-    keep_graph = _flag(a, "keep_graph", False)
-    solver = _choice(a, "solver", SOLVERS, "MANIFOLD")
-    name = new_name(a.get("name"), "CoronaryTree")
+    a: CoronaryArgs = req.params
+    cap = req.vertex_cap
+    step, di, dk = a.step, a.influence_radius, a.kill_distance
+    radius = a.radii
+    exponent = a.murray_exponent
+    name = new_name(a.name, "CoronaryTree")
 
     # 1. The surface.
     recipe = req.recipe()
-    stand_in = a.get("heart") is None
+    stand_in = a.heart is None
     if stand_in:
         heart_obj = _stand_in(req)
         shell = read_mesh(heart_obj)
@@ -331,22 +295,22 @@ def build_coronary_tree(req: Request) -> dict[str, Any]:
             f"{[round(x * 1e3) for x in STAND_IN_SEMI_AXES]} mm, 0.13 m tall"
         )
     else:
-        heart_obj = mesh_of(a["heart"], "heart", need_faces=True)
+        heart_obj = mesh_of(a.heart, "heart", need_faces=True)
         shell = outer_shell(read_mesh(heart_obj), "heart")
         heart_desc = f"the outer surface of {heart_obj.name!r}"
-    surf = Surface(shell, offset)
+    surf = Surface(shell, a.surface_offset)
     if not 0.03 <= surf.height <= 0.5:
         raise InvalidInput(
             "heart", f"is {surf.height:.3g} m tall; a heart in metres is ~0.1-0.15 m (0.03..0.5)"
         )
 
     # 2. Attractors; 3. trunks (the LCX starts one step after the bifurcation).
-    att = attractors_on(surf, n_att, seed, max_h)
+    att = attractors_on(surf, a.attractor_count, a.attractor_seed, a.attractor_max_height)
     lm_guess = trunk_path(
         surf, [surf.waypoint(*LM_TOWARD, "heart")], step, surf.waypoint(*LM_OSTIUM, "heart")
     )
     arc = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(lm_guess, axis=0), axis=1))])
-    lm = lm_guess[: max(2, int(np.searchsorted(arc, lm_len)) + 1)]
+    lm = lm_guess[: max(2, int(np.searchsorted(arc, a.lm_length)) + 1)]
     bif = lm[-1]
 
     def path(key: str, start: np.ndarray | None) -> np.ndarray:
@@ -362,7 +326,7 @@ def build_coronary_tree(req: Request) -> dict[str, Any]:
     # 4. Side branches sprout from trunk nodes every sprout_spacing; attractors the trunks
     # already reach (within the kill distance) are gone; trunk links restored afterwards,
     # grown nodes projected onto the epicardium, twigs shorter than min_twig_length pruned.
-    every = max(1, round(sprout / step))
+    every = max(1, round(a.sprout_spacing / step))
     sprouts = np.concatenate([np.arange(first[i], first[i + 1])[::every] for i in range(3)])
     near, _ = cKDTree(roots).query(att, distance_upper_bound=dk)
     att_left = att[~np.isfinite(near)]
@@ -370,7 +334,7 @@ def build_coronary_tree(req: Request) -> dict[str, Any]:
         raise InvalidInput("kill_distance", "removes every attractor next to the trunks")
     res = space_colonization(
         att_left, roots[sprouts], directions=(0.0, 0.0, -1.0), step=step,
-        influence_radius=di, kill_distance=dk, max_iterations=iters, max_nodes=cap,
+        influence_radius=di, kill_distance=dk, max_iterations=a.max_iterations, max_nodes=cap,
         trunk_steps=0,
         progress=lambda it, total, n: req.progress(it, total, f"side branches: {n:,} nodes"),
     )  # fmt: skip
@@ -386,7 +350,7 @@ def build_coronary_tree(req: Request) -> dict[str, Any]:
     grown = np.arange(n_s, len(res.nodes))
     parent[n_trunk:] = to_full[res.parent[grown]]
     artery[n_trunk:] = artery[sprouts[res.root[grown]]]
-    keep = prune_twigs(nodes, parent, n_trunk, twig)
+    keep = prune_twigs(nodes, parent, n_trunk, a.min_twig_length)
     pruned = int((~keep).sum())
     nodes, parent = compact(nodes, parent, keep)
     artery = artery[keep]
@@ -409,9 +373,9 @@ def build_coronary_tree(req: Request) -> dict[str, Any]:
     child = np.flatnonzero(parent >= 0)
     edges = np.stack([parent[child], child], axis=1)
     made, sweep = thick_graph(
-        nodes, edges, parent, radii, pieces="branch", segments=segments,
-        smooth_iterations=smooth_it, junctions=junctions, junction_subdivisions=2,
-        extend=0.5, join=True, solver=solver, cap=cap,
+        nodes, edges, parent, radii, pieces="branch", segments=a.segments,
+        smooth_iterations=a.smooth_iterations, junctions=a.junction_spheres,
+        junction_subdivisions=2, extend=0.5, join=True, solver="MANIFOLD", cap=cap,
     )  # fmt: skip
     if not isinstance(made, bpy.types.Mesh):
         raise OpError(protocol.INTERNAL, "the coronary tree was not joined")
@@ -436,7 +400,7 @@ def build_coronary_tree(req: Request) -> dict[str, Any]:
         graph_object="(not kept)",
     )
     graph_name = None
-    if keep_graph:
+    if a.keep_graph:
         g = create_object(f"{name}_Graph", MeshArrays(vertices=nodes, edges=edges))
         write_point_attribute(g.data, PARENT_ATTR, parent.astype(np.int32))
         write_point_attribute(g.data, "bp_radius", radii.astype(np.float32))

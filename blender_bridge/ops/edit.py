@@ -20,6 +20,7 @@ import bpy
 from recipes.errors import InvalidInput, LimitExceeded
 
 from .. import protocol
+from ..contracts.scene import RebuildArgs
 from ..dispatch import REGISTRY, OpError, Request, operation, prepare
 from ..meshes import get_recipe, set_recipe
 from ..scene import object_named, object_report
@@ -42,16 +43,17 @@ def _changes_field(field: str | None, changed: set[str]) -> str | None:
     return f"changes.{field}" if root in changed else field
 
 
-@operation("edit_object", mutating=True)
+@operation("edit_object", mutating=True, args=RebuildArgs)
 def edit_object(req: Request) -> dict[str, Any]:
     """Re-run the object's recorded tool with new args and swap the new mesh into the object.
 
-    args: name (the object), args (the complete new arguments of the recorded tool), changed
-    (the argument names the caller changed, for error fields), base_args (the recorded args
-    the caller read; the edit is refused if the recipe changed since).
+    args (RebuildArgs): name (the object), args (the complete new arguments of the recorded
+    tool; arrays in them may travel as this request's attachments), changed (the argument
+    names the caller changed, for error fields), base_args (the recorded args the caller
+    read; the edit is refused if the recipe changed since).
     """
-    a = req.args
-    obj = object_named(a.get("name"))
+    a: RebuildArgs = req.params
+    obj = object_named(a.name)
     if obj.type != "MESH":
         raise OpError(
             protocol.INVALID_INPUT,
@@ -74,24 +76,22 @@ def edit_object(req: Request) -> dict[str, Any]:
             f"{obj.name!r} was made by {tool!r}, which this bridge cannot re-run",
             "name",
         )
-    if "base_args" in a and _canonical(a["base_args"]) != _canonical(recipe.get("args")):
+    if a.base_args is not None and _canonical(a.base_args) != _canonical(recipe.get("args")):
         raise OpError(
             protocol.INVALID_INPUT,
             f"the recipe of {obj.name!r} changed while the edit was prepared; read it again",
             "name",
         )
-    new_args = a.get("args")
-    if not isinstance(new_args, dict):
-        raise OpError(protocol.INVALID_INPUT, "must be an object of tool arguments", "args")
-    changed = {str(k) for k in a.get("changed") or []}
+    changed = set(a.changed)
 
     before = object_report(obj)
     old_name = obj.name
     before_objects = {o.as_pointer() for o in bpy.data.objects}
     before_materials = {m.as_pointer() for m in bpy.data.materials}
     sub = Request(
-        op=tool, args=new_args, attachments={}, settings=req.settings, channel=req.channel
-    )
+        op=tool, args=a.args, attachments=req.attachments, settings=req.settings,
+        channel=req.channel,
+    )  # fmt: skip
     # The rebuild must not find the object it replaces: a tool that changes an existing object
     # (rather than building one) then fails with not_found instead of modifying it in place,
     # and a builder whose requested name is this object's gets that name free.

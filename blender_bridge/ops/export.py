@@ -8,51 +8,32 @@ from typing import Any
 
 import bpy
 
+from recipes.errors import InvalidInput
+from recipes.files import confined, under
+
 from .. import protocol
+from ..contracts.scene import FORMATS, ExportArgs, listed
 from ..dispatch import OpError, Request, operation
 from ..scene import objects_named
 
-FORMATS = {"glb": ".glb", "obj": ".obj", "stl": ".stl", "ply": ".ply", "blend": ".blend"}
-
 
 def confined_path(out_dir: Path, relative: Any, suffix: str, field: str = "path") -> Path:
-    """out_dir / relative, refused when it leaves out_dir ('..', absolute, or via symlinks).
-
-    The check resolves symlinks of every existing component, so a link inside out_dir that
-    points elsewhere is refused too.
-    """
-    if not isinstance(relative, str) or not relative.strip():
-        raise OpError(protocol.INVALID_INPUT, "must be a non-empty relative file path", field)
-    rel = Path(relative)
-    if rel.is_absolute():
-        raise OpError(protocol.INVALID_INPUT, "must be relative to the output directory", field)
-    if rel.suffix.lower() != suffix:
-        if rel.suffix:
-            raise OpError(protocol.INVALID_INPUT, f"must end in {suffix} for this format", field)
-        rel = rel.with_suffix(suffix)
-    root = out_dir.resolve()
-    target = (root / rel).resolve()
-    if target != root and root not in target.parents:
-        raise OpError(protocol.INVALID_INPUT, f"escapes the output directory {root}", field)
-    return target
+    """out_dir / relative, refused (InvalidInput naming field) when it leaves out_dir ('..',
+    absolute, or via symlinks of any existing component), holds NUL or other control
+    characters, or does not end in suffix (recipes.files.confined)."""
+    try:
+        return confined([out_dir], relative, (suffix,), field)
+    except (OSError, RuntimeError) as exc:  # a symlink loop, say
+        raise InvalidInput(field, f"cannot be resolved: {exc}") from None
 
 
-@operation("export_scene")
+@operation("export_scene", args=ExportArgs)
 def export_scene(req: Request) -> dict[str, Any]:
     """Write the scene (or the named objects) to a file under the output directory."""
-    a = req.args
-    fmt = a.get("format", "glb")
-    if fmt not in FORMATS:
-        raise OpError(protocol.INVALID_INPUT, f"must be one of {sorted(FORMATS)}", "format")
-    names = a.get("objects")
-    objs = objects_named(names, "objects") if names is not None else None
-    if objs is not None and fmt == "blend":
-        raise OpError(
-            protocol.INVALID_INPUT, "a .blend export saves the whole scene; omit objects", "objects"
-        )
-    path = confined_path(
-        req.settings.out_dir, a.get("path") or f"scene{FORMATS[fmt]}", FORMATS[fmt]
-    )
+    a: ExportArgs = req.params
+    fmt = a.format
+    objs = objects_named(a.objects, "objects") if a.objects is not None else None
+    path = confined_path(req.settings.out_dir, a.target, FORMATS[fmt])
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(f".{path.name}.tmp{FORMATS[fmt]}")
     view_layer = bpy.context.view_layer
@@ -85,12 +66,12 @@ def export_scene(req: Request) -> dict[str, Any]:
         if objs is not None:
             for o in view_layer.objects:
                 o.select_set(o in selected)
+    names = [o.name for o in (objs if objs is not None else bpy.context.scene.objects)]
     return {
         "path": str(path),
-        "relative_path": str(path.relative_to(req.settings.out_dir.resolve())),
+        "relative_path": under(path, req.settings.out_dir),
         "format": fmt,
         "bytes": path.stat().st_size,
-        "objects": [o.name for o in objs]
-        if objs is not None
-        else [o.name for o in bpy.context.scene.objects],
+        "objects": listed(names),
+        "count": len(names),
     }

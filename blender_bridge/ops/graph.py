@@ -69,6 +69,7 @@ from recipes.skeleton import (
 from recipes.voronoi import cell_volumes, fibonacci_directions, voronoi_cells, voronoi_edges
 
 from .. import protocol
+from ..contracts.graph import ColonizeArgs, ConnectArgs, ScatterArgs, SweepGraphArgs
 from ..dispatch import OpError, Request, operation
 from ..meshes import (
     create_object,
@@ -82,11 +83,7 @@ from ..meshes import (
 from ..scene import new_name, object_named, object_report
 from .cavity import component_volumes, face_components
 from .surface import evaluated_copy
-from .vessel import max_vertices
 
-SCATTER_MODES = ("box", "sphere", "sphere_surface", "inside_object", "on_surface")
-CONNECT_MODES = ("plexus", "delaunay", "voronoi", "mst")
-SOLVERS = ("MANIFOLD", "EXACT")
 PARENT_ATTR = "bp_parent"
 ROOT_ATTR = "bp_root"
 BORN_ATTR = "bp_born"
@@ -121,41 +118,6 @@ def renamed(mapping: dict[str, str]) -> Iterator[None]:
         raise
 
 
-def _opt(a: dict[str, Any], key: str, default: Any = None) -> Any:
-    v = a.get(key)
-    return default if v is None else v
-
-
-def _flag(a: dict[str, Any], key: str, default: bool) -> bool:
-    v = a.get(key, default)
-    if v is None:
-        return default
-    if not isinstance(v, bool):
-        raise InvalidInput(key, f"must be true or false, got {v!r}")
-    return v
-
-
-def _choice(a: dict[str, Any], key: str, options: tuple[Any, ...], default: Any) -> Any:
-    v = a.get(key)
-    if v is None:
-        return default
-    if v not in options:
-        raise InvalidInput(key, f"must be one of {list(options)}, got {v!r}")
-    return v
-
-
-def _vec3(value: Any, field: str, nonzero: bool = False) -> np.ndarray:
-    try:
-        v = np.asarray(value, dtype=np.float64).reshape(-1)
-    except (TypeError, ValueError):
-        raise InvalidInput(field, f"must be 3 numbers, got {value!r}") from None
-    if v.shape != (3,) or not np.isfinite(v).all():
-        raise InvalidInput(field, f"must be 3 finite numbers, got {np.asarray(value).tolist()}")
-    if nonzero and np.linalg.norm(v) == 0:
-        raise InvalidInput(field, "must be a non-zero vector")
-    return v
-
-
 def mesh_of(name: Any, field: str, need_faces: bool = False) -> bpy.types.Object:
     """The named scene object, which must be a mesh (with faces where asked)."""
     obj = object_named(name, field)
@@ -167,28 +129,17 @@ def mesh_of(name: Any, field: str, need_faces: bool = False) -> bpy.types.Object
 
 
 def cloud(
-    req: Request, obj_field: str, list_field: str, min_count: int = 1
+    obj_name: str | None, points: np.ndarray | None, obj_field: str, list_field: str
 ) -> tuple[np.ndarray, str]:
-    """The points of exactly one of: a mesh object's vertices (world space, modifiers applied)
-    or a list / attachment of [x, y, z]. Returns (points (n, 3) float64, where they came from)."""
-    a = req.args
-    has_obj = a.get(obj_field) is not None
-    has_list = a.get(list_field) is not None or list_field in req.attachments
-    if has_obj == has_list:
-        raise InvalidInput(obj_field, f"give exactly one of {obj_field} or {list_field}")
-    if has_obj:
-        obj = mesh_of(a[obj_field], obj_field)
-        pts = read_mesh(obj).vertices.astype(np.float64)
-        if len(pts) < min_count:
-            raise InvalidInput(
-                obj_field,
-                f"{obj.name!r} has {len(pts)} vertices; this needs at least {min_count}",
-            )
-        return pts, f"object {obj.name!r}"
-    raw = req.attachments.get(list_field, a.get(list_field))
-    if (isinstance(raw, list | tuple) and len(raw) == 0) or getattr(raw, "size", 1) == 0:
-        raise InvalidInput(list_field, f"is empty; this needs at least {min_count} point(s)")
-    return checks.points(raw, list_field, min_count=min_count), f"{list_field} list"
+    """The points of a mesh object's vertices (world space, modifiers applied) or of the
+    validated list; the contract gives exactly one. Returns (points (n, 3), where from)."""
+    if obj_name is None:
+        return np.asarray(points, np.float64), f"{list_field} list"
+    obj = mesh_of(obj_name, obj_field)
+    pts = read_mesh(obj).vertices.astype(np.float64)
+    if len(pts) < 1:
+        raise InvalidInput(obj_field, f"{obj.name!r} has no vertices; this needs at least 1")
+    return pts, f"object {obj.name!r}"
 
 
 def surface_tree(mesh: MeshArrays) -> BVHTree:
@@ -230,31 +181,19 @@ def graph_report(arr: MeshArrays) -> dict[str, Any]:
 # ----------------------------------------------------------------------------- scatter_points
 
 
-@operation("scatter_points", mutating=True)
+@operation("scatter_points", mutating=True, args=ScatterArgs)
 def scatter_points(req: Request) -> dict[str, Any]:
     """A seeded point cloud as a vertex-only mesh object (recipes.scatter)."""
-    a = req.args
-    mode = _choice(a, "mode", SCATTER_MODES, "box")
-    cap = max_vertices(req)
-    count = a.get("count")
-    if count is not None:
-        count = checks.integer(count, "count", 1, min(scatter.MAX_POINTS, cap))
-    seed = checks.integer(_opt(a, "seed", 0), "seed", 0, 2**63 - 1)
-    spacing = a.get("min_spacing")
-    if spacing is not None:
-        spacing = checks.number(spacing, "min_spacing", lo=0.0, lo_open=True)
-    if count is None and spacing is None:
-        raise InvalidInput("count", "is required unless min_spacing is given (then: fill)")
-    center = _vec3(_opt(a, "center", (0.0, 0.0, 0.0)), "center")
-    offset = checks.number(_opt(a, "offset", 0.0), "offset")
-    if offset and mode != "on_surface":
-        raise InvalidInput("offset", "only applies to mode 'on_surface'")
-    name = new_name(a.get("name"), "Points")
-    source = mode
-    if mode == "box":
-        size = _vec3(_opt(a, "size", (1.0, 1.0, 1.0)), "size")
-        if (size < 0).any() or not (size > 0).any():
-            raise InvalidInput("size", "must be >= 0 on every axis and > 0 on at least one")
+    a: ScatterArgs = req.params
+    cap = req.vertex_cap
+    count, spacing, seed = a.count, a.min_spacing, a.seed
+    if count is not None and count > cap:
+        raise LimitExceeded("count", f"{count:,} points, over the cap of {cap:,}")
+    center = np.asarray(a.center, np.float64)
+    name = new_name(a.name, "Points")
+    source = a.mode
+    if a.mode == "box":
+        size = np.asarray(a.size, np.float64)
         flat = size == 0
         # A flat axis (size 0: points on a plane or a line) is sampled over a vanishing extent
         # and then set exactly, so Poisson spacing is measured in the remaining axes.
@@ -262,30 +201,23 @@ def scatter_points(req: Request) -> dict[str, Any]:
         with renamed({"low": "size!", "high": "size!"}):
             pts = scatter.in_box(count, center - ext / 2, center + ext / 2, seed, spacing)
         pts[:, flat] = center[flat]
-    elif mode == "sphere":
-        radii = a.get("radii")
-        if radii is not None:
-            radii = checks.positive_array(radii, "radii", 3)
-        else:
-            radii = checks.number(_opt(a, "radius", 0.5), "radius", lo=0.0, lo_open=True)
+    elif a.mode == "sphere":
+        radii = np.asarray(a.radii, np.float64) if a.radii is not None else a.radius
         pts = scatter.in_ellipsoid(count, center, radii, seed, spacing)
-    elif mode == "sphere_surface":
-        if a.get("radii") is not None:
-            raise InvalidInput("radii", "mode 'sphere_surface' samples a sphere: give radius")
-        r = checks.number(_opt(a, "radius", 0.5), "radius", lo=0.0, lo_open=True)
-        pts = scatter.on_sphere(count, center, r, seed, spacing)
+    elif a.mode == "sphere_surface":
+        pts = scatter.on_sphere(count, center, a.radius, seed, spacing)
     else:
-        obj = mesh_of(a.get("object"), "object", need_faces=True)
+        obj = mesh_of(a.object, "object", need_faces=True)
         mesh = read_mesh(obj)
-        source = f"{mode} of {obj.name!r}"
+        source = f"{a.mode} of {obj.name!r}"
         with renamed({"mesh": "object!"}):
-            if mode == "inside_object":
+            if a.mode == "inside_object":
                 pts = scatter.in_mesh(mesh, count, seed, spacing)
             else:
                 pts = scatter.on_surface(mesh, count, seed, spacing)
-        if offset:
+        if a.offset:
             _, nrm = nearest_on_surface(surface_tree(mesh), pts)
-            pts = pts + offset * nrm
+            pts = pts + a.offset * nrm
     if len(pts) > cap:
         raise LimitExceeded("count", f"{len(pts):,} points, over the cap of {cap:,}")
     obj = create_object(name, MeshArrays(vertices=pts), recipe=req.recipe())
@@ -293,7 +225,7 @@ def scatter_points(req: Request) -> dict[str, Any]:
     nn = nn_distances(read_mesh(obj).vertices.astype(np.float64))
     out["points"] = {
         "count": len(pts),
-        "mode": mode,
+        "mode": a.mode,
         "source": source,
         "seed": seed,
         "min_spacing": spacing,
@@ -306,19 +238,13 @@ def scatter_points(req: Request) -> dict[str, Any]:
 # ----------------------------------------------------------------------------- connect_points
 
 
-def _clip_box(a: dict[str, Any], pts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def _clip_box(a: ConnectArgs, pts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """The Voronoi clip box: clip_min / clip_max, or the points' box grown 5 % of its side."""
-    lo, hi = a.get("clip_min"), a.get("clip_max")
-    if (lo is None) != (hi is None):
-        raise InvalidInput("clip_max" if lo is not None else "clip_min", "give both or neither")
-    if lo is None:
+    if a.clip_min is None:
         lo, hi = pts.min(axis=0), pts.max(axis=0)
         pad = 0.05 * max(float((hi - lo).max()), 1e-9)
         return lo - pad, hi + pad
-    lo, hi = _vec3(lo, "clip_min"), _vec3(hi, "clip_max")
-    if not (hi > lo).all():
-        raise InvalidInput("clip_max", "must exceed clip_min on every axis")
-    return lo, hi
+    return np.asarray(a.clip_min, np.float64), np.asarray(a.clip_max, np.float64)
 
 
 def _polyhedron_volume(normals: np.ndarray, offsets: np.ndarray, inside: np.ndarray) -> float:
@@ -326,28 +252,21 @@ def _polyhedron_volume(normals: np.ndarray, offsets: np.ndarray, inside: np.ndar
     return float(ConvexHull(HalfspaceIntersection(hs, inside).intersections).volume)
 
 
-@operation("connect_points", mutating=True)
+@operation("connect_points", mutating=True, args=ConnectArgs)
 def connect_points(req: Request) -> dict[str, Any]:
     """A graph (edges, and faces where they exist) between the points of a cloud."""
-    a = req.args
-    mode = _choice(a, "mode", CONNECT_MODES, "plexus")
-    dim = _choice(a, "delaunay_dim", (2, 3), 2 if mode == "delaunay" else 3)
-    hull = _flag(a, "hull", False)
-    name = new_name(a.get("name"), {"voronoi": "Voronoi", "mst": "MST"}.get(mode, mode.title()))
-    cap = max_vertices(req)
-    pts, source = cloud(req, "points_object", "points")
-    pfield = "points_object!" if a.get("points_object") is not None else "points"
+    a: ConnectArgs = req.params
+    mode, dim = a.mode, a.dim
+    name = new_name(a.name, {"voronoi": "Voronoi", "mst": "MST"}.get(mode, mode.title()))
+    cap = req.vertex_cap
+    pts, source = cloud(a.points_object, a.points, "points_object", "points")
+    pfield = "points_object!" if a.points_object is not None else "points"
     extra: dict[str, Any] = {"mode": mode, "source": source, "points": len(pts)}
     if mode == "plexus":
-        if a.get("d_max") is None:
-            raise InvalidInput("d_max", "is required for mode 'plexus' (link distance, m)")
-        d_max = checks.number(a["d_max"], "d_max", lo=0.0, lo_open=True)
-        k = a.get("max_neighbors")
-        rule = _choice(a, "neighbor_rule", ("both", "either"), "both")
         with renamed({"points": pfield}):
-            g = plexus(pts, d_max, k, rule)
+            g = plexus(pts, a.d_max, a.max_neighbors, a.neighbor_rule)
         mesh = g.to_mesh()
-        extra.update(output="edges", d_max=d_max)
+        extra.update(output="edges", d_max=a.d_max)
     elif mode == "mst":
         with renamed({"points": pfield}):
             g = euclidean_mst(pts)
@@ -355,15 +274,11 @@ def connect_points(req: Request) -> dict[str, Any]:
         extra.update(output="edges")
     elif mode == "delaunay":
         if dim == 2:
-            if hull:
-                raise InvalidInput("hull", "the convex hull is 3D: use delaunay_dim=3")
-            normal = a.get("normal")
-            if normal is not None:
-                normal = _vec3(normal, "normal", nonzero=True)
+            normal = None if a.normal is None else np.asarray(a.normal, np.float64)
             with renamed({"points": pfield}):
                 mesh = delaunay_2d(pts, normal)
             extra.update(output="triangles", delaunay_dim=2)
-        elif hull:
+        elif a.hull:
             with renamed({"points": pfield}):
                 mesh = convex_hull(pts)
             extra.update(output="hull", delaunay_dim=3)
@@ -371,56 +286,41 @@ def connect_points(req: Request) -> dict[str, Any]:
             with renamed({"points": pfield}):
                 mesh = delaunay_3d_edges(pts).to_mesh()
             extra.update(output="edges", delaunay_dim=3)
+    elif a.voronoi_output == "edges":
+        lo, hi = _clip_box(a, pts)
+        seeds = pts[:, :2] if dim == 2 else pts
+        bounds = (lo[:dim], hi[:dim])
+        with renamed({"seeds": pfield, "bounds": "clip_min"}):
+            mesh = voronoi_edges(seeds, bounds).to_mesh()
+        extra.update(
+            output="edges", delaunay_dim=dim, clip={"min": lo.tolist(), "max": hi.tolist()}
+        )
     else:
-        out_kind = _choice(a, "voronoi_output", ("cells", "edges"), "cells")
-        clip = _choice(a, "clip", ("box", "sphere"), "box")
-        if out_kind == "edges":
-            if clip != "box":
-                raise InvalidInput("clip", "Voronoi edges are clipped to a box")
+        if a.clip == "box":
             lo, hi = _clip_box(a, pts)
-            seeds = pts[:, :2] if dim == 2 else pts
-            bounds = (lo[:dim], hi[:dim])
-            with renamed({"seeds": pfield, "bounds": "clip_min"}):
-                mesh = voronoi_edges(seeds, bounds).to_mesh()
-            extra.update(
-                output="edges", delaunay_dim=dim, clip={"min": lo.tolist(), "max": hi.tolist()}
-            )
+            clip_info = {"kind": "box", "min": lo.tolist(), "max": hi.tolist()}
+            clip_volume = float(np.prod(hi - lo))
+            kw: dict[str, Any] = {"box": (lo, hi)}
         else:
-            if dim == 2:
-                raise InvalidInput(
-                    "delaunay_dim", "Voronoi cells are 3D solids; for a planar diagram use "
-                    "voronoi_output='edges' with delaunay_dim=2",
-                )  # fmt: skip
-            gap = checks.number(_opt(a, "gap", 0.0), "gap", lo=0.0)
-            shrink = checks.number(_opt(a, "shrink", 0.0), "shrink", lo=0.0, hi=1.0, hi_open=True)
-            planes = checks.integer(_opt(a, "sphere_planes", 128), "sphere_planes", 8, 2000)
-            if clip == "box":
-                lo, hi = _clip_box(a, pts)
-                clip_info = {"kind": "box", "min": lo.tolist(), "max": hi.tolist()}
-                clip_volume = float(np.prod(hi - lo))
-                kw: dict[str, Any] = {"box": (lo, hi)}
-            else:
-                c = a.get("clip_center")
-                c = pts.mean(axis=0) if c is None else _vec3(c, "clip_center")
-                r = a.get("clip_radius")
-                if r is None:
-                    r = 1.05 * float(np.linalg.norm(pts - c, axis=1).max()) or 1.0
-                r = checks.number(r, "clip_radius", lo=0.0, lo_open=True)
-                dirs = fibonacci_directions(planes)
-                clip_volume = _polyhedron_volume(dirs, -(dirs @ c) - r, c)
-                clip_info = {
-                    "kind": "sphere",
-                    "center": c.tolist(),
-                    "radius": r,
-                    "planes": planes,
-                    "sphere_volume": 4.0 / 3.0 * np.pi * r**3,
-                }
-                kw = {"sphere": (c, r), "sphere_planes": planes}
-            checks.vertex_cap(len(pts) * 20, cap, pfield.rstrip("!"))  # ~14-20 corners a cell
-            with renamed({"seeds": pfield, "box": "clip_min", "sphere": "clip_radius"}):
-                mesh = voronoi_cells(pts, gap=gap, shrink=shrink, **kw)
-            extra.update(output="cells", clip=clip_info, clip_volume=clip_volume, gap=gap,
-                         shrink=shrink)  # fmt: skip
+            c = pts.mean(axis=0) if a.clip_center is None else np.asarray(a.clip_center, float)
+            r = a.clip_radius
+            if r is None:
+                r = 1.05 * float(np.linalg.norm(pts - c, axis=1).max()) or 1.0
+            dirs = fibonacci_directions(a.sphere_planes)
+            clip_volume = _polyhedron_volume(dirs, -(dirs @ c) - r, c)
+            clip_info = {
+                "kind": "sphere",
+                "center": c.tolist(),
+                "radius": r,
+                "planes": a.sphere_planes,
+                "sphere_volume": 4.0 / 3.0 * np.pi * r**3,
+            }
+            kw = {"sphere": (c, r), "sphere_planes": a.sphere_planes}
+        checks.vertex_cap(len(pts) * 20, cap, pfield.rstrip("!"))  # ~14-20 corners a cell
+        with renamed({"seeds": pfield, "box": "clip_min", "sphere": "clip_radius"}):
+            mesh = voronoi_cells(pts, gap=a.gap, shrink=a.shrink, **kw)
+        extra.update(output="cells", clip=clip_info, clip_volume=clip_volume, gap=a.gap,
+                     shrink=a.shrink)  # fmt: skip
     checks.vertex_cap(mesh.n_vertices, cap)
     obj = create_object(name, mesh, recipe=req.recipe())
     if mesh.n_faces:
@@ -446,48 +346,21 @@ def connect_points(req: Request) -> dict[str, Any]:
 # ----------------------------------------------------------------------------- colonization
 
 
-def _roots(value: Any) -> tuple[np.ndarray, list[np.ndarray | None]]:
-    """roots: [{position, direction?}] or [[x, y, z]] -> positions (r, 3), directions."""
-    if not isinstance(value, list) or not value:
-        raise InvalidInput("roots", "needs at least 1 root ({position, direction} or [x, y, z])")
-    pos, dirs = [], []
-    for i, r in enumerate(value):
-        if isinstance(r, dict):
-            if r.get("position") is None:
-                raise InvalidInput(f"roots[{i}].position", "is required")
-            pos.append(_vec3(r["position"], f"roots[{i}].position"))
-            d = r.get("direction")
-            dirs.append(None if d is None else _vec3(d, f"roots[{i}].direction", nonzero=True))
-        else:
-            pos.append(_vec3(r, f"roots[{i}]"))
-            dirs.append(None)
-    return np.array(pos), dirs
-
-
-@operation("space_colonization", mutating=True)
+@operation("space_colonization", mutating=True, args=ColonizeArgs)
 def space_colonization(req: Request) -> dict[str, Any]:
     """A forest grown toward attractors as an edge mesh with its parent links (bp_parent)."""
-    a = req.args
-    cap = max_vertices(req)
-    given = [k for k in ("attractors_object", "attractors") if a.get(k) is not None]
-    if "attractors" in req.attachments:
-        given.append("attractors")
-    gen = a.get("attractor_count") is not None
-    if len(given) + gen != 1:
-        raise InvalidInput(
-            "attractors_object", "give exactly one of attractors_object, attractors, or "
-            "attractor_count (generated in an ellipsoid)",
-        )  # fmt: skip
-    if gen:
-        n = checks.integer(a["attractor_count"], "attractor_count", 1, scatter.MAX_POINTS)
-        c = _vec3(_opt(a, "attractor_center", (0.0, 0.0, 0.0)), "attractor_center")
-        radii = checks.positive_array(_opt(a, "attractor_radii", 0.5), "attractor_radii", 3)
-        seed = checks.integer(_opt(a, "attractor_seed", 0), "attractor_seed", 0, 2**63 - 1)
-        att = scatter.in_ellipsoid(n, c, radii, seed)
-        source = f"{n} generated in an ellipsoid"
+    a: ColonizeArgs = req.params
+    cap = req.vertex_cap
+    if a.attractor_count is not None:
+        n = a.attractor_count
+        att = scatter.in_ellipsoid(
+            n, np.asarray(a.attractor_center), np.asarray(a.attractor_radii), a.attractor_seed
+        )
+        source, att_field = f"{n} generated in an ellipsoid", "attractor_count"
     else:
-        att, source = cloud(req, "attractors_object", "attractors")
-    roots, dirs = _roots(a.get("roots"))
+        att, source = cloud(a.attractors_object, a.attractors, "attractors_object", "attractors")
+        att_field = "attractors_object" if a.attractors_object is not None else "attractors"
+    roots, dirs = a.root_arrays()
     if any(d is not None for d in dirs):
         default = att.mean(axis=0) - roots
         directions = np.array([d if d is not None else default[i] for i, d in enumerate(dirs)])
@@ -495,31 +368,26 @@ def space_colonization(req: Request) -> dict[str, Any]:
         directions[zero] = (0.0, 0.0, 1.0)
     else:
         directions = None
-    step = checks.number(a.get("step", 0.05), "step", lo=0.0, lo_open=True)
-    di = a.get("influence_radius")
-    dk = a.get("kill_distance")
-    if di is not None and dk is not None:
-        di = checks.number(di, "influence_radius", lo=0.0, lo_open=True)
-        dk = checks.number(dk, "kill_distance", lo=0.0, lo_open=True)
-        if dk >= di:
-            raise InvalidInput("kill_distance", f"must be < influence_radius ({di:g}), got {dk:g}")
-    max_nodes = checks.integer(_opt(a, "max_nodes", min(cap, 1_000_000)), "max_nodes", 1, cap)
-    name = new_name(a.get("name"), "Tree")
+    di, dk = a.influence_radius, a.kill_distance
+    max_nodes = min(cap, 1_000_000) if a.max_nodes is None else a.max_nodes
+    if max_nodes > cap:
+        raise InvalidInput("max_nodes", f"must be in 1..{cap}, got {max_nodes}")
+    name = new_name(a.name, "Tree")
     t0 = time.perf_counter()
-    with renamed({"directions": "roots", "attractors": given[0] if given else "attractor_count"}):
+    with renamed({"directions": "roots", "attractors": att_field}):
         res = colonize(
             att,
             roots,
             directions=directions,
-            step=step,
+            step=a.step,
             influence_radius=di,
             kill_distance=dk,
-            tropism=a.get("tropism"),
-            tropism_weight=_opt(a, "tropism_weight", 0.0 if a.get("tropism") is None else 0.2),
-            max_iterations=_opt(a, "max_iterations", 1000),
+            tropism=a.tropism,
+            tropism_weight=a.tropism_w,
+            max_iterations=a.max_iterations,
             max_nodes=max_nodes,
-            trunk_steps=a.get("trunk_steps"),
-            min_gap=a.get("min_gap"),
+            trunk_steps=a.trunk_steps,
+            min_gap=a.min_gap,
             progress=lambda it, total, n: req.progress(it, total, f"iteration {it}: {n:,} nodes"),
         )
     grow_ms = (time.perf_counter() - t0) * 1e3
@@ -535,7 +403,7 @@ def space_colonization(req: Request) -> dict[str, Any]:
     st["attractor_source"] = source
     if dk is None:  # the core's default: 2 D, or d_i / 2 when that is not below d_i
         d_i = np.inf if di is None else float(di)
-        dk = 2.0 * step if d_i > 2.0 * step else d_i / 2.0
+        dk = 2.0 * a.step if d_i > 2.0 * a.step else d_i / 2.0
     st["kill_distance"] = float(dk)
     st["influence_radius"] = None if di is None else float(di)
     st["grow_ms"] = round(grow_ms, 3)
@@ -879,37 +747,22 @@ def thick_graph(
     return me, report
 
 
-@operation("sweep_graph", mutating=True)
+@operation("sweep_graph", mutating=True, args=SweepGraphArgs)
 def sweep_graph(req: Request) -> dict[str, Any]:
     """Every branch of a graph object as a tube (Murray or uniform radii), optionally joined
     into one closed manifold mesh (checked)."""
-    a = req.args
-    cap = max_vertices(req)
-    src = mesh_of(a.get("graph_object"), "graph_object")
+    a: SweepGraphArgs = req.params
+    cap = req.vertex_cap
+    src = mesh_of(a.graph_object, "graph_object")
     nodes, edges, parent = read_graph(src)
     if len(edges) == 0:
         raise InvalidInput("graph_object", f"{src.name!r} has no edges: nothing to sweep")
-    mode = _choice(a, "radius_mode", ("murray", "uniform"), "murray")
-    exponent = checks.number(_opt(a, "murray_exponent", 3.0), "murray_exponent", 1.0, 4.0)
-    pieces = _choice(a, "pieces", ("branch", "edge"), "branch")
-    segments = checks.integer(_opt(a, "segments", 12), "segments", 3, 64)
-    smooth_it = checks.integer(_opt(a, "smooth_iterations", 1), "smooth_iterations", 0, 4)
-    junctions = _flag(a, "junction_spheres", True)
-    jsub = checks.integer(_opt(a, "junction_subdivisions", 2), "junction_subdivisions", 0, 4)
-    extend = checks.number(_opt(a, "extend", 0.5), "extend", 0.0, 4.0)
-    join = _flag(a, "join", True)
-    solver = _choice(a, "solver", SOLVERS, "MANIFOLD")
-    name = new_name(a.get("name"), f"{src.name}_Tubes")
+    exponent = a.murray_exponent
+    name = new_name(a.name, f"{src.name}_Tubes")
     mean_len = float(np.linalg.norm(nodes[edges[:, 1]] - nodes[edges[:, 0]], axis=1).mean())
-    root_r, leaf_r = a.get("root_radius"), a.get("leaf_radius")
-    murray: dict[str, Any] = {"radius_mode": mode}
+    murray: dict[str, Any] = {"radius_mode": a.radius_mode}
     tree_parent = None
-    if mode == "murray":
-        if root_r is not None and leaf_r is not None:
-            raise InvalidInput("leaf_radius", "give root_radius or leaf_radius, not both")
-        if a.get("radius") is not None:
-            raise InvalidInput("radius", "is for radius_mode 'uniform'; Murray radii follow "
-                               "from root_radius or leaf_radius")  # fmt: skip
+    if a.radius_mode == "murray":
         n_comp = components(len(nodes), edges)[0]
         rank = len(edges) - len(nodes) + n_comp
         if parent is None:
@@ -920,9 +773,9 @@ def sweep_graph(req: Request) -> dict[str, Any]:
                     "use radius_mode='uniform', or a tree (connect_points mode='mst', "
                     "space_colonization)",
                 )
-            rp = a.get("root_position")
+            rp = a.root_position
             parent = _forest_from_edges(
-                nodes, edges, None if rp is None else _vec3(rp, "root_position")
+                nodes, edges, None if rp is None else np.asarray(rp, np.float64)
             )
             murray["parent_links"] = "from the edges, each tree rooted at its vertex " + (
                 "nearest root_position" if rp is not None else "with the lowest z"
@@ -930,16 +783,16 @@ def sweep_graph(req: Request) -> dict[str, Any]:
         else:
             murray["parent_links"] = f"the {PARENT_ATTR} attribute"
         n_roots = int((parent < 0).sum())
+        root_r = a.root_radii(n_roots)
         if root_r is not None:
-            root_r = checks.positive_array(root_r, "root_radius", n_roots)
             radii = murray_radii(parent, root_radius=root_r, exponent=exponent)
             murray["radius_source"] = "root_radius"
         else:
+            leaf_r = a.leaf_radius
             if leaf_r is None:
                 leaf_r = 0.2 * mean_len
                 murray["radius_source"] = "default: leaves 0.2 x the mean edge length"
             else:
-                leaf_r = checks.number(leaf_r, "leaf_radius", lo=0.0, lo_open=True)
                 murray["radius_source"] = "leaf_radius"
             radii = murray_radii(parent, leaf_radius=leaf_r, exponent=exponent)
         kids = np.bincount(parent[parent >= 0], minlength=len(nodes))
@@ -956,23 +809,22 @@ def sweep_graph(req: Request) -> dict[str, Any]:
         )
         tree_parent = parent
     else:
-        for f, v in (("root_radius", root_r), ("leaf_radius", leaf_r)):
-            if v is not None:
-                raise InvalidInput(f, "is for radius_mode 'murray'; give radius")
-        r = a.get("radius")
+        r = a.radius
         if r is None:
             r = 0.1 * mean_len
             murray["radius_source"] = "default: 0.1 x the mean edge length"
+            if not r > 0:
+                raise InvalidInput("radius", "must be > 0 (the graph's edges have no length)")
         else:
             murray["radius_source"] = "radius"
-        r = checks.number(r, "radius", lo=0.0, lo_open=True)
         radii = np.full(len(nodes), r)
     murray.update(radius_min=float(radii.min()), radius_max=float(radii.max()))
     with renamed({"branches": "graph_object", "radii": "radius"}):
         made, report = thick_graph(
             nodes, edges, tree_parent, radii,
-            pieces=pieces, segments=segments, smooth_iterations=smooth_it, junctions=junctions,
-            junction_subdivisions=jsub, extend=extend, join=join, solver=solver, cap=cap,
+            pieces=a.pieces, segments=a.segments, smooth_iterations=a.smooth_iterations,
+            junctions=a.junction_spheres, junction_subdivisions=a.junction_subdivisions,
+            extend=a.extend, join=a.join, solver=a.solver, cap=cap,
         )  # fmt: skip
     if isinstance(made, MeshArrays):
         obj = create_object(name, made, recipe=req.recipe(), smooth=True)

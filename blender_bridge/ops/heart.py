@@ -29,7 +29,6 @@ import numpy as np
 from recipes import checks
 from recipes.errors import InvalidInput
 from recipes.heart import (
-    HEART_HEIGHT,
     MATERIALS,
     MIN_WALL,
     HeartSpec,
@@ -42,21 +41,20 @@ from recipes.mesh import MeshArrays
 from recipes.meshops import triangulate
 
 from .. import protocol
+from ..contracts.cavity import rgba
+from ..contracts.heart import BuildHeartArgs
 from ..dispatch import OpError, Request, operation
-from ..materials import check_color, ensure_material, material_names
+from ..materials import ensure_material, material_names
 from ..meshes import create_object, mesh_arrays
 from ..scene import new_name
 from .cavity import (
-    MAX_CUTTER_SUBDIVISIONS,
     _remove_object_and_mesh,
     carve,
     cavity_ids,
-    check_solver,
     ellipsoid_cutter,
     material_indices,
 )
 from .surface import subdivided_mesh, subdivision_cap, swap_mesh
-from .vessel import max_vertices
 
 SOURCES = [
     "Lang RM et al., Recommendations for Cardiac Chamber Quantification by Echocardiography "
@@ -64,7 +62,6 @@ SOURCES = [
     "Gray's Anatomy, 42nd ed., the heart (size ~12 x 8-9 x 6 cm, wall thicknesses)",
     "catalogue: LOFT DA PROFILI (HEART_FRAMES), BOOLEAN PER CAVITA' INTERNE (add_cavity)",
 ]
-CHAMBER_ORDER = ("LV", "RV", "LA", "RA")
 CHAMBER_NAMES = {
     "LV": "left ventricle",
     "RV": "right ventricle",
@@ -109,42 +106,21 @@ def chamber_walls(
     return out
 
 
-def _overrides(a: dict[str, Any]) -> dict[str, dict[str, Any]]:
-    out: dict[str, dict[str, Any]] = {}
-    for ch in CHAMBER_ORDER:
-        low = ch.lower()
-        for key in ("center", "semi_axes"):
-            v = a.get(f"{low}_{key}")
-            if v is not None:
-                out.setdefault(ch, {})[key] = v
-    return out
-
-
 def _field(name: str, key: str = "center") -> str:
     return f"{name.lower()}_{key}"
 
 
-@operation("build_heart", mutating=True)
+@operation("build_heart", mutating=True, args=BuildHeartArgs)
 def build_heart(req: Request) -> dict[str, Any]:
     """Shell, subdivision, four checked cavities, two materials: one manifold object."""
-    a = req.args
-    height = checks.number(a.get("height", HEART_HEIGHT), "height", 0.02, 1.0)
-    segments = checks.integer(a.get("segments", 64), "segments", 16, 256)
-    levels = checks.integer(a.get("subdivision_levels", 2), "subdivision_levels", 0, 3)
-    solver = check_solver(a.get("solver", "MANIFOLD"))
-    csub = checks.integer(
-        a.get("cutter_subdivisions", 3), "cutter_subdivisions", 1, MAX_CUTTER_SUBDIVISIONS
-    )
-    strict = a.get("strict", True)
-    if not isinstance(strict, bool):
-        raise InvalidInput("strict", "must be true or false")
-    smooth = bool(a.get("smooth", True))
-    myo_color = check_color(a.get("myocardium_color"), "myocardium_color")
-    endo_color = check_color(a.get("endocardium_color"), "endocardium_color")
-    name = new_name(a.get("name"), "Heart")
+    a: BuildHeartArgs = req.params
+    levels, solver, csub, strict, smooth = (
+        a.subdivision_levels, a.solver, a.cutter_subdivisions, a.strict, a.smooth
+    )  # fmt: skip
+    name = new_name(a.name, "Heart")
     try:
         spec = HeartSpec().with_overrides(
-            total_height=height, segments=segments, chambers=_overrides(a)
+            total_height=a.height, segments=a.segments, chambers=a.chambers()
         )
     except InvalidInput as exc:  # chambers.LV.center -> lv_center (the tool's own field)
         parts = exc.field.split(".")
@@ -152,15 +128,15 @@ def build_heart(req: Request) -> dict[str, Any]:
             raise InvalidInput(_field(parts[1], parts[2]) + exc.field[len(".".join(parts[:3])) :],
                                exc.message) from None  # fmt: skip
         raise
-    cap = max_vertices(req)
+    cap = req.vertex_cap
     shell = build_shell(spec.profile, total_height=spec.total_height, unit=1.0,
                         segments=spec.segments, max_vertices=cap)  # fmt: skip
     n_pred = subdivision_cap(shell, levels, cap, "subdivision_levels")["vertices"]
     checks.vertex_cap(n_pred + len(spec.chambers) * (10 * 4**csub + 2), cap)
 
     # Checked: build (every new datablock is rolled back if a later step fails).
-    myo = ensure_material("myocardium", myo_color)[0]
-    endo = ensure_material("endocardium", endo_color)[0]
+    myo = ensure_material("myocardium", rgba(a.myocardium_color))[0]
+    endo = ensure_material("endocardium", rgba(a.endocardium_color))[0]
     obj = create_object(name, shell, recipe=req.recipe(), smooth=smooth, materials=[myo, endo])
     cur = subdivided_mesh(obj.data, IDENTITY, levels) if levels else obj.data.copy()
     outer = mesh_arrays(cur)

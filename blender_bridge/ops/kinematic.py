@@ -1,7 +1,8 @@
 """Kinematic tools: loft shells, helices, grown paths, vertebral columns, catalogue presets.
 
-Every operation validates its whole input first (the recipes raise InvalidInput naming the
-field) and only then creates anything; all of them are mutating operations, so a failure part
+Every request is validated by its contract (blender_bridge/contracts/kinematic.py) before the
+operation runs, which reads the typed `req.params`; rules that need the scene or the computed
+geometry (a curve exists, the vertex cap) stay here, checked before anything is created; all of them are mutating operations, so a failure part
 way (a Blender refusal, the vertex cap) is rolled back by the dispatch transaction and the
 scene is left as it was.
 
@@ -29,7 +30,7 @@ from recipes import checks, sections
 from recipes.errors import InvalidInput
 from recipes.frames import Frames, rotation_minimizing_frames
 from recipes.helix import HELIX_PRESETS, base_pair_rungs, helix_model, helix_strands
-from recipes.loft import HEART_PROFILE, HEART_SOURCE, HEART_TOTAL_HEIGHT_CM, build_shell
+from recipes.loft import HEART_PROFILE, HEART_SOURCE, build_shell
 from recipes.mesh import MeshArrays
 from recipes.paths import path_stats
 from recipes.presets import coronary_lad, dna_three_lines
@@ -39,17 +40,23 @@ from recipes.propagate import (
     noise_angles,
     propagate,
 )
-from recipes.tropism import MAX_INFLUENCES, grow_tropism
+from recipes.tropism import grow_tropism
 from recipes.vertebrae import LUMBAR_PRESET, vertebral_chain
 from recipes.waypoints import bend_radius, state_machine_path
 
+from ..contracts.kinematic import (
+    BuildHelixArgs,
+    BuildShellArgs,
+    BuildVertebralColumnArgs,
+    CurvePointsArgs,
+    GrowPathArgs,
+    RunPresetArgs,
+)
 from ..dispatch import Request, operation
 from ..materials import ensure_material
 from ..meshes import create_curve_object, create_object, mesh_object, read_curve_points, tube_mesh
 from ..scene import new_name, object_named, object_report
-from .vessel import max_vertices
 
-PROFILE_KEYS = ("z_norm", "rx", "ry", "offset_x", "bump_start_deg", "bump_end_deg", "bump_k")
 MAX_PATH_POINTS = 1_000_000
 
 HELIX_COLORS = {
@@ -63,28 +70,6 @@ ARTERY_COLOR = (0.70, 0.08, 0.08, 1.0)
 
 
 # -- shared helpers ---------------------------------------------------------------------------
-
-
-def _flag(value: Any, field: str, default: bool) -> bool:
-    if value is None:
-        return default
-    if not isinstance(value, bool):
-        raise InvalidInput(field, f"must be true or false, got {value!r}")
-    return value
-
-
-def _vec3(value: Any, field: str, default: Any = None, nonzero: bool = False) -> np.ndarray:
-    if value is None:
-        if default is None:
-            raise InvalidInput(field, "is required")
-        value = default
-    arr = checks.points([value], field, 1)
-    if arr.shape != (1, 3):
-        raise InvalidInput(field, "must be 3 numbers [x, y, z]")
-    v = arr[0]
-    if nonzero and float(np.linalg.norm(v)) < 1e-12:
-        raise InvalidInput(field, "must be a non-zero vector")
-    return v
 
 
 def path_report(obj: bpy.types.Object | None, points: np.ndarray, closed: bool) -> dict:
@@ -149,65 +134,31 @@ def _tube(
 # -- build_shell -------------------------------------------------------------------------------
 
 
-def _profile_rows(value: Any) -> list[list[float]]:
-    """Rows from a list of {z_norm, rx, ry, ...} objects (missing bump keys: 0) or of 7-number
-    lists; the recipe checks the numbers."""
-    if value is None:
-        return [list(r) for r in HEART_PROFILE]
-    if not isinstance(value, list):
-        raise InvalidInput("profiles", "must be a list of profile rows")
-    rows = []
-    for i, row in enumerate(value):
-        if isinstance(row, dict):
-            unknown = sorted(set(row) - set(PROFILE_KEYS))
-            if unknown:
-                raise InvalidInput(f"profiles[{i}]", f"unknown keys {unknown}")
-            for key in ("z_norm", "rx", "ry"):
-                if row.get(key) is None:
-                    raise InvalidInput(f"profiles[{i}].{key}", "is required")
-            rows.append([row.get(k) if row.get(k) is not None else 0.0 for k in PROFILE_KEYS])
-        elif isinstance(row, (list, tuple)):
-            rows.append(list(row))
-        else:
-            raise InvalidInput(f"profiles[{i}]", "must be an object {z_norm, rx, ry, ...}")
-    return rows
-
-
 def _is_heart(rows: list[list[float]]) -> bool:
-    try:
-        return np.array_equal(np.asarray(rows, dtype=np.float64), np.asarray(HEART_PROFILE))
-    except (TypeError, ValueError):
-        return False
+    return np.array_equal(np.asarray(rows, dtype=np.float64), np.asarray(HEART_PROFILE))
 
 
-@operation("build_shell", mutating=True)
+@operation("build_shell", mutating=True, args=BuildShellArgs)
 def build_shell_op(req: Request) -> dict[str, Any]:
     """Loft a closed shell through a table of elliptic profiles (recipes.loft.build_shell)."""
-    a = req.args
-    rows = _profile_rows(a.get("profiles"))
-    height = a.get("total_height", HEART_TOTAL_HEIGHT_CM)
-    unit = a.get("unit", 0.1)
+    a: BuildShellArgs = req.params
+    rows = a.rows()
     mesh = build_shell(
         rows,
-        total_height=height,
-        unit=unit,
-        segments=a.get("segments", 32),
-        rings_between=a.get("rings_between", 8),
-        cap_apex=_flag(a.get("cap_apex"), "cap_apex", True),
-        cap_base=_flag(a.get("cap_base"), "cap_base", True),
-        apex_tolerance=a.get("apex_tolerance", 1e-3),
-        max_vertices=max_vertices(req),
+        total_height=a.total_height,
+        unit=a.unit,
+        segments=a.segments,
+        rings_between=a.rings_between,
+        cap_apex=a.cap_apex,
+        cap_base=a.cap_base,
+        max_vertices=req.vertex_cap,
     )
-    base = _vec3(a.get("base"), "base", (0.0, 0.0, 0.0))
-    mesh.vertices = (mesh.vertices.astype(np.float64) + base).astype(np.float32)
-    name = new_name(a.get("name"), "Shell")
-    obj = create_object(
-        name, mesh, recipe=req.recipe(), smooth=_flag(a.get("smooth"), "smooth", True)
-    )
+    mesh.vertices = (mesh.vertices.astype(np.float64) + np.asarray(a.base)).astype(np.float32)
+    obj = create_object(new_name(a.name, "Shell"), mesh, recipe=req.recipe(), smooth=a.smooth)
     out = object_report(obj)
     out.update(
-        rings=len(rows) + (len(rows) - 1) * int(a.get("rings_between", 8)),
-        height=float(height) * float(unit),
+        rings=len(rows) + (len(rows) - 1) * a.rings_between,
+        height=float(a.total_height) * float(a.unit),
         source=HEART_SOURCE if _is_heart(rows) else None,
     )
     return out
@@ -224,70 +175,48 @@ def _rotate_z(v: np.ndarray, angle: float) -> np.ndarray:
     return out
 
 
-def helix_parameters(a: dict[str, Any]) -> dict[str, Any]:
+def helix_parameters(a: BuildHelixArgs) -> dict[str, Any]:
     """The helix's numbers: a preset's, with any explicit value taking its place."""
-    preset = a.get("preset", "b_dna")
-    if preset in (None, "custom"):
-        p = None
-        for key in ("rise", "twist_deg", "radius"):
-            if a.get(key) is None:
-                raise InvalidInput(key, "is required without a preset (preset='custom')")
-    elif preset in HELIX_PRESETS:
-        p = HELIX_PRESETS[preset]
-    else:
-        raise InvalidInput(
-            "preset", f"must be one of {sorted(HELIX_PRESETS)} or 'custom', got {preset!r}"
-        )
+    p = HELIX_PRESETS.get(a.preset)
 
-    def pick(key: str, default: Any) -> Any:
-        return a.get(key) if a.get(key) is not None else default
+    def pick(value: Any, default: Any) -> Any:
+        return value if value is not None else default
 
-    rise = checks.number(pick("rise", p.rise if p else None), "rise")
-    twist_deg = checks.number(
-        pick("twist_deg", math.degrees(p.twist) if p else None), "twist_deg", -360.0, 360.0
-    )
-    radius = checks.number(pick("radius", p.radius if p else None), "radius", 0.0, lo_open=True)
-    strands = checks.integer(pick("strands", p.strands if p else 1), "strands", 1, 3)
+    rise = float(pick(a.rise, p.rise if p else None))
+    twist_deg = float(pick(a.twist_deg, math.degrees(p.twist) if p else None))
     twist = math.radians(twist_deg)
     return {
-        "preset": preset if p else "custom",
+        "preset": a.preset,
         "rise": rise,
         "twist_deg": twist_deg,
-        "radius": radius,
-        "strands": strands,
+        "radius": float(pick(a.radius, p.radius if p else None)),
+        "strands": a.strand_count,
         "pitch": abs(2.0 * math.pi * rise / twist) if twist else None,  # JSON has no inf
         "units_per_turn": abs(360.0 / twist_deg) if twist_deg else None,
         "source": p.source if p else "explicit parameters",
     }
 
 
-@operation("build_helix", mutating=True)
+@operation("build_helix", mutating=True, args=BuildHelixArgs)
 def build_helix_op(req: Request) -> dict[str, Any]:
     """Strands of a helix (DNA, collagen, springs) as tubes and/or curves, with base-pair rungs."""
-    a = req.args
+    a: BuildHelixArgs = req.params
     par = helix_parameters(a)
-    steps = checks.integer(a.get("steps", 20), "steps", 2, MAX_PATH_POINTS)
-    phase = math.radians(checks.number(a.get("phase_deg", 0.0), "phase_deg"))
-    scale = checks.number(a.get("scale", 1.0), "scale", 0.0, lo_open=True)
+    steps, scale = a.steps, a.scale
+    phase = math.radians(a.phase_deg)
     k = par["strands"]
-    rungs = _flag(a.get("rungs"), "rungs", k == 2)
-    sweep_tubes = _flag(a.get("sweep"), "sweep", True)
-    centerlines = _flag(a.get("centerlines"), "centerlines", not sweep_tubes)
-    separate = _flag(a.get("separate_objects"), "separate_objects", False)
-    strand_radius = checks.number(a.get("strand_radius", 0.08), "strand_radius", 0.0, lo_open=True)
-    name = new_name(a.get("name"), "Helix")
+    rungs = a.rungs if a.rungs is not None else k == 2
+    sweep_tubes = a.sweep
+    centerlines = a.centerlines if a.centerlines is not None else not sweep_tubes
+    name = new_name(a.name, "Helix")
     twist = math.radians(par["twist_deg"])
     strands = helix_strands(steps, par["rise"], twist, par["radius"], k)
-    base = _vec3(a.get("base"), "base", (0.0, 0.0, 0.0))
+    base = np.asarray(a.base, dtype=np.float64)
     pts = _rotate_z(strands.reshape(-1, 3), phase).reshape(k, steps, 3) * scale + base
-    if rungs and k != 2:
-        raise InvalidInput("rungs", f"rungs pair two strands; got strands={k}")
-    strand_segments = checks.integer(a.get("strand_segments", 8), "strand_segments", 3, 512)
-    rung_segments = checks.integer(a.get("rung_segments", 8), "rung_segments", 3, 512)
     checks.vertex_cap(
-        (k * steps * strand_segments if sweep_tubes else 0)
-        + (2 * steps * rung_segments if rungs else 0),
-        max_vertices(req),
+        (k * steps * a.strand_segments if sweep_tubes else 0)
+        + (2 * steps * a.rung_segments if rungs else 0),
+        req.vertex_cap,
     )
     parts: dict[str, MeshArrays] = {}
     if sweep_tubes:
@@ -297,21 +226,16 @@ def build_helix_op(req: Request) -> dict[str, Any]:
             twist=twist,
             radius=par["radius"],
             strands=k,
-            strand_radius=strand_radius,
-            strand_segments=strand_segments,
+            strand_radius=a.strand_radius,
+            strand_segments=a.strand_segments,
             rungs=False,
             scale=scale,
         )
         for part in parts.values():  # helix_model grows at phase 0 from the origin
             part.vertices = (_rotate_z(part.vertices, phase) + base).astype(np.float32)
     if rungs:  # between the placed strands: centred on each pair, along it (helix_model's way)
-        rr = a.get("rung_radius")
-        rr = (
-            0.6 * strand_radius
-            if rr is None
-            else checks.number(rr, "rung_radius", 0.0, lo_open=True)
-        )
-        parts["rungs"] = base_pair_rungs(pts[0], pts[1], rr * scale, rung_segments)
+        rr = a.rung_radius if a.rung_radius is not None else 0.6 * a.strand_radius
+        parts["rungs"] = base_pair_rungs(pts[0], pts[1], rr * scale, a.rung_segments)
     recipe = req.recipe()
     objects = []
     if parts:
@@ -319,7 +243,7 @@ def build_helix_op(req: Request) -> dict[str, Any]:
             key: ensure_material(f"Helix_{key.title()}", fallback=HELIX_COLORS[key])[0]
             for key in parts
         }
-        if separate:
+        if a.separate_objects:
             for key, mesh in parts.items():
                 objects.append(
                     create_object(
@@ -346,7 +270,7 @@ def build_helix_op(req: Request) -> dict[str, Any]:
     return {
         "objects": [object_report(o) for o in objects],
         "paths": paths,
-        "parameters": {**par, "steps": steps, "phase_deg": math.degrees(phase), "scale": scale},
+        "parameters": {**par, "steps": steps, "phase_deg": float(a.phase_deg), "scale": scale},
     }
 
 
@@ -359,7 +283,7 @@ def _start_matrix(start: np.ndarray, direction: np.ndarray, normal: Any) -> np.n
     if normal is None:
         x = any_perpendicular(z[None, :])[0]
     else:
-        x = _vec3(normal, "initial_normal")
+        x = np.asarray(normal, dtype=np.float64)
         x = x - float(np.dot(x, z)) * z
         if float(np.linalg.norm(x)) < 1e-9:
             raise InvalidInput("initial_normal", "must not be parallel to direction")
@@ -369,38 +293,26 @@ def _start_matrix(start: np.ndarray, direction: np.ndarray, normal: Any) -> np.n
     return m
 
 
-def _angles(a: dict[str, Any], key: str, steps: int, seed_offset: int) -> np.ndarray:
-    """Per-step angles (radians): the table (degrees) or the constant, plus the noise."""
-    table = a.get(f"{key}_table_deg")
-    if table is not None:
-        arr = np.asarray(table, dtype=np.float64) if isinstance(table, list) else None
-        if arr is None or arr.ndim != 1:
-            raise InvalidInput(f"{key}_table_deg", "must be a list of angles in degrees")
-        if len(arr) != steps:
-            raise InvalidInput(
-                f"{key}_table_deg", f"needs one angle per step ({steps}), got {len(arr)}"
-            )
-        bad = ~np.isfinite(arr)
-        if bad.any():
-            raise InvalidInput(f"{key}_table_deg[{int(np.argmax(bad))}]", "must be finite")
-        out = np.radians(arr)
+def _angles(a: GrowPathArgs, key: str, seed_offset: int) -> np.ndarray:
+    """Per-step angles (radians): the table or the constant (degrees), plus the noise."""
+    value = getattr(a, f"{key}_deg")
+    if isinstance(value, np.ndarray):
+        out = np.radians(value)
     else:
-        out = np.full(steps, math.radians(checks.number(a.get(f"{key}_deg", 0.0), f"{key}_deg")))
-    amp = checks.number(a.get("noise_amplitude_deg", 0.0), "noise_amplitude_deg", 0.0, 180.0)
-    if amp > 0:
-        seed = checks.integer(a.get("seed", 0), "seed", 0, 2**62)
-        freq = checks.number(a.get("noise_frequency", 0.1), "noise_frequency", 0.0, lo_open=True)
-        out = out + noise_angles(steps, math.radians(amp), freq, seed + seed_offset)
+        out = np.full(a.steps, math.radians(value))
+    if a.noise_amplitude_deg > 0:
+        out = out + noise_angles(
+            a.steps, math.radians(a.noise_amplitude_deg), a.noise_frequency, a.seed + seed_offset
+        )
     return out
 
 
-def _grow_propagate(a: dict[str, Any], start: np.ndarray, direction: np.ndarray) -> dict:
-    steps = checks.integer(a.get("steps", 100), "steps", 1, MAX_PATH_POINTS - 1)
-    d = checks.number(a.get("step_length", 0.01), "step_length", 0.0, lo_open=True)
-    alpha = _angles(a, "alpha", steps, 0)
-    beta = _angles(a, "beta", steps, 1)
-    m0 = _start_matrix(start, direction, a.get("initial_normal"))
-    prop = propagate(steps, d, alpha, beta, start=m0)
+def _grow_propagate(a: GrowPathArgs, start: np.ndarray, direction: np.ndarray) -> dict:
+    d = a.step_length
+    alpha = _angles(a, "alpha", 0)
+    beta = _angles(a, "beta", 1)
+    m0 = _start_matrix(start, direction, a.initial_normal)
+    prop = propagate(a.steps, d, alpha, beta, start=m0)
     mats = prop.matrices
     frames = Frames(
         points=prop.positions,
@@ -409,11 +321,8 @@ def _grow_propagate(a: dict[str, Any], start: np.ndarray, direction: np.ndarray)
         binormals=mats[:, :3, 1],
     )
     closed_form = None
-    constant = (
-        a.get("alpha_table_deg") is None
-        and a.get("beta_table_deg") is None
-        and not a.get("noise_amplitude_deg")
-    )
+    tables = isinstance(a.alpha_deg, np.ndarray) or isinstance(a.beta_deg, np.ndarray)
+    constant = not tables and not a.noise_amplitude_deg
     if constant:
         h = constant_step_helix(float(alpha[0]), float(beta[0]), d)
         r0, t0 = m0[:3, :3], m0[:3, 3]
@@ -428,53 +337,39 @@ def _grow_propagate(a: dict[str, Any], start: np.ndarray, direction: np.ndarray)
     return {"frames": frames, "closed_form": closed_form}
 
 
-def _grow_tropism(a: dict[str, Any], start: np.ndarray, direction: np.ndarray) -> dict:
-    infs = a.get("influences") or []
-    if not isinstance(infs, list):
-        raise InvalidInput("influences", "must be a list of influences")
-    if len(infs) > MAX_INFLUENCES:
-        raise InvalidInput("influences", f"at most {MAX_INFLUENCES}, got {len(infs)}")
-    # Drop unset optional keys: each influence's dataclass has its own defaults.
-    clean = [
-        {k: v for k, v in inf.items() if v is not None} if isinstance(inf, dict) else inf
-        for inf in infs
-    ]
+def _grow_tropism(a: GrowPathArgs, start: np.ndarray, direction: np.ndarray) -> dict:
     frames = grow_tropism(
         start,
         direction,
-        checks.integer(a.get("steps", 100), "steps", 1, MAX_PATH_POINTS - 1),
-        a.get("step_length", 0.01),
-        a.get("W", 0.3),
-        clean,
-        seed=a.get("seed", 0),
-        initial_normal=a.get("initial_normal"),
+        a.steps,
+        a.step_length,
+        a.W,
+        [inf.model_dump() for inf in a.influences],  # each type's own fields only
+        seed=a.seed,
+        initial_normal=a.initial_normal,
     )
     return {"frames": frames}
 
 
-def _grow_waypoints(a: dict[str, Any], start: np.ndarray, direction: np.ndarray) -> dict:
-    wps = a.get("waypoints")
-    if not isinstance(wps, list) or not wps:
-        raise InvalidInput("waypoints", "needs at least one waypoint {distance, direction}")
-    d = checks.number(a.get("step_length", 0.01), "step_length", 0.0, lo_open=True)
-    nf0 = checks.integer(a.get("fillet_steps", 8), "fillet_steps", 1, 10_000)
-    wps = [{k: v for k, v in w.items() if v is not None} if isinstance(w, dict) else w for w in wps]
+def _grow_waypoints(a: GrowPathArgs, start: np.ndarray, direction: np.ndarray) -> dict:
+    d, nf0 = a.step_length, a.fillet_steps
+    wps = [w.model_dump(exclude_none=True) for w in a.waypoints or []]
     frames = state_machine_path(
         wps,
         start=start,
         direction=direction,
         step_length=d,
         fillet_steps=nf0,
-        end_distance=a.get("end_distance", 0.0),
-        initial_normal=a.get("initial_normal"),
+        end_distance=a.end_distance,
+        initial_normal=a.initial_normal,
     )
-    # The turns, replayed from the directions (state_machine_path validated them).
+    # The turns, replayed from the directions (the contract refused zero vectors).
     turns = []
     current = direction / np.linalg.norm(direction)
     for w in wps:
-        target = np.asarray(w["direction"] if isinstance(w, dict) else w[1], dtype=np.float64)
+        target = np.asarray(w["direction"], dtype=np.float64)
         target = target / np.linalg.norm(target)
-        nf = int(w.get("fillet_steps", nf0) if isinstance(w, dict) else nf0)
+        nf = int(w.get("fillet_steps", nf0))
         ang = math.acos(max(-1.0, min(1.0, float(np.dot(current, target)))))
         turns.append(
             {
@@ -491,43 +386,34 @@ def _grow_waypoints(a: dict[str, Any], start: np.ndarray, direction: np.ndarray)
 GROWERS = {"propagate": _grow_propagate, "tropism": _grow_tropism, "waypoints": _grow_waypoints}
 
 
-@operation("grow_path", mutating=True)
+@operation("grow_path", mutating=True, args=GrowPathArgs)
 def grow_path_op(req: Request) -> dict[str, Any]:
     """Grow a path (propagate / tropism / waypoints), store it as a curve, optionally a tube."""
-    a = req.args
-    mode = a.get("mode", "propagate")
-    if mode not in GROWERS:
-        raise InvalidInput("mode", f"must be one of {sorted(GROWERS)}, got {mode!r}")
-    start = _vec3(a.get("start"), "start", (0.0, 0.0, 0.0))
-    direction = _vec3(a.get("direction"), "direction", (0.0, 0.0, 1.0), nonzero=True)
-    radius = a.get("sweep_radius")
-    if radius is not None:
-        radius = checks.number(radius, "sweep_radius", 0.0, lo_open=True)
-    segments = checks.integer(a.get("segments", 12), "segments", 3, 512)
-    caps = _flag(a.get("caps"), "caps", True)
-    grown = GROWERS[mode](a, start, direction)
+    a: GrowPathArgs = req.params
+    start = np.asarray(a.start, dtype=np.float64)
+    direction = np.asarray(a.direction, dtype=np.float64)
+    grown = GROWERS[a.mode](a, start, direction)
     frames: Frames = grown["frames"]
     pts = frames.points
-    if len(pts) > MAX_PATH_POINTS:
+    if len(pts) > MAX_PATH_POINTS:  # waypoints: the distances decide the length
         raise InvalidInput("steps", f"the path has {len(pts):,} points, over {MAX_PATH_POINTS:,}")
-    if radius is not None:
-        checks.vertex_cap(len(pts) * segments, max_vertices(req))
-    name = new_name(a.get("name"), "Path")
+    if a.sweep_radius is not None:
+        checks.vertex_cap(len(pts) * a.segments, req.vertex_cap)
     recipe = req.recipe()
-    curve = create_curve_object(name, pts, recipe=recipe)
+    curve = create_curve_object(new_name(a.name, "Path"), pts, recipe=recipe)
     tube = None
-    if radius is not None:
+    if a.sweep_radius is not None:
         tube = _tube(
             f"{curve.name}_Tube",
             pts,
-            radius,
-            segments,
-            caps,
+            a.sweep_radius,
+            a.segments,
+            a.caps,
             recipe,
-            tangent_mode="chord" if mode == "waypoints" else "spline",
+            tangent_mode="chord" if a.mode == "waypoints" else "spline",
         )
     return {
-        "mode": mode,
+        "mode": a.mode,
         "path": path_report(curve, pts, False),
         "frames": frames_summary(frames),
         "tube": object_report(tube) if tube is not None else None,
@@ -540,35 +426,26 @@ def grow_path_op(req: Request) -> dict[str, Any]:
 
 
 def _column(
-    a: dict[str, Any], recipe: dict[str, Any], cap: int
+    a: BuildVertebralColumnArgs, recipe: dict[str, Any], cap: int
 ) -> tuple[list[bpy.types.Object], dict[str, Any]]:
-    preset = a.get("preset", "lumbar")
-    if preset not in (None, "lumbar", "custom"):
-        raise InvalidInput("preset", f"must be 'lumbar' or 'custom', got {preset!r}")
-    p = LUMBAR_PRESET if preset == "lumbar" else {}
-
-    def pick(key: str, default: Any) -> Any:
-        return a.get(key) if a.get(key) is not None else p.get(key, default)
-
-    count = checks.integer(pick("count", 5), "count", 1, 10_000)
-    heights = pick("heights", None)
-    names = pick("names", None)
-    segments = checks.integer(a.get("segments", 24), "segments", 3, 512)
+    p = a.preset_values
+    count = a.body_count
+    segments = a.segments
     checks.vertex_cap(2 * segments * count, cap)
     chain = vertebral_chain(
         count=count,
-        spacing=pick("spacing", 0.033),
-        angles_deg=pick("angles_deg", 0.0),
-        heights=heights,
-        radius=pick("radius", 0.022),
+        spacing=a.pick("spacing", 0.033),
+        angles_deg=a.pick("angles_deg", 0.0),
+        heights=a.pick("heights", None),
+        radius=a.pick("radius", 0.022),
         segments=segments,
-        upright=_flag(a.get("upright"), "upright", True),
-        base=_vec3(a.get("base"), "base", (0.0, 0.0, 0.0)),
-        names=names,
+        upright=a.upright,
+        base=np.asarray(a.base, dtype=np.float64),
+        names=a.pick("names", None),
         max_vertices=cap,
     )
-    name = new_name(a.get("name"), "Spine")
-    separate = _flag(a.get("separate_objects"), "separate_objects", True)
+    name = new_name(a.name, "Spine")
+    separate = a.separate_objects
     mat, _ = ensure_material("Vertebra", fallback=BONE_COLOR)
     objects = []
     if separate:
@@ -585,7 +462,7 @@ def _column(
         objects.append(create_object(name, chain.mesh, recipe=recipe, materials=[mat]))
     centers = chain.centers
     curve = None
-    if _flag(a.get("centerline"), "centerline", False) and count >= 2:
+    if a.centerline and count >= 2:
         curve = create_curve_object(f"{name}_centerline", centers, recipe=recipe)
     bodies = []
     for i in range(count):
@@ -609,7 +486,7 @@ def _column(
                 "axis_to_chord_deg": tilt,
             }
         )
-    angles = np.asarray(pick("angles_deg", 0.0), dtype=np.float64)
+    angles = np.asarray(a.pick("angles_deg", 0.0), dtype=np.float64)
     info = {
         "bodies": bodies,
         "path": path_report(curve, centers, False) if count >= 2 else None,
@@ -619,10 +496,10 @@ def _column(
     return objects, info
 
 
-@operation("build_vertebral_column", mutating=True)
+@operation("build_vertebral_column", mutating=True, args=BuildVertebralColumnArgs)
 def build_vertebral_column_op(req: Request) -> dict[str, Any]:
     """Vertebral bodies placed by propagated frames, each along the local tangent."""
-    objects, info = _column(req.args, req.recipe(), max_vertices(req))
+    objects, info = _column(req.params, req.recipe(), req.vertex_cap)
     return {"objects": [object_report(o) for o in objects], **info}
 
 
@@ -663,7 +540,8 @@ def _preset_dna(recipe: dict[str, Any]) -> dict[str, Any]:
 
 
 def _preset_lumbar(recipe: dict[str, Any], cap: int) -> dict[str, Any]:
-    objects, info = _column({"preset": "lumbar", "name": "Lumbar", "centerline": True}, recipe, cap)
+    args = BuildVertebralColumnArgs(preset="lumbar", name="Lumbar", centerline=True)
+    objects, info = _column(args, recipe, cap)
     return {
         "objects": [object_report(o) for o in objects],
         "paths": [info["path"]],
@@ -673,33 +551,28 @@ def _preset_lumbar(recipe: dict[str, Any], cap: int) -> dict[str, Any]:
     }
 
 
-PRESET_NAMES = ("coronary_lad", "dna_three_lines", "lumbar_spine")
-
-
-@operation("run_preset", mutating=True)
+@operation("run_preset", mutating=True, args=RunPresetArgs)
 def run_preset_op(req: Request) -> dict[str, Any]:
     """One of the catalogue's recurring patterns, built in one call (recipes.presets)."""
-    name = req.args.get("name")
+    name = req.params.name
     recipe = req.recipe()
     if name == "coronary_lad":
         out = _preset_coronary(recipe)
     elif name == "dna_three_lines":
         out = _preset_dna(recipe)
-    elif name == "lumbar_spine":
-        out = _preset_lumbar(recipe, max_vertices(req))
-    else:
-        raise InvalidInput("name", f"must be one of {list(PRESET_NAMES)}, got {name!r}")
+    else:  # lumbar_spine
+        out = _preset_lumbar(recipe, req.vertex_cap)
     return {"preset": name, **out}
 
 
 # -- reading paths back ------------------------------------------------------------------------
 
 
-@operation("curve_points")
+@operation("curve_points", args=CurvePointsArgs)
 def curve_points_op(req: Request) -> dict[str, Any]:
     """A curve object's world-space points (attachment 'points', float64 (n, 3)) and its
     path statistics."""
-    obj = object_named(req.args.get("name"))
+    obj = object_named(req.params.name)
     if obj.type != "CURVE":
         raise InvalidInput("name", f"{obj.name!r} is a {obj.type}, not a curve object")
     pts = read_curve_points(obj)

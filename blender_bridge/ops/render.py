@@ -20,6 +20,8 @@ import numpy as np
 from mathutils import Matrix
 
 from .. import protocol
+from ..contracts.render import RenderViewsArgs
+from ..contracts.scene import listed
 from ..dispatch import OpError, Request, operation
 from ..scene import objects_named
 from ..tempfiles import written_bytes
@@ -88,35 +90,28 @@ def frame_view(view: str, centre: np.ndarray, radius: float) -> dict[str, Any]:
     }
 
 
-@operation("render_views")
+def _params(req: Request) -> RenderViewsArgs:
+    """The request's validated arguments; validated here when the request did not pass
+    through dispatch (another operation's render, such as cutaway_preview's)."""
+    if isinstance(req.params, RenderViewsArgs):
+        return req.params
+    return req.validate(RenderViewsArgs, req.args)
+
+
+@operation("render_views", args=RenderViewsArgs)
 def render_views(req: Request) -> dict[str, Any]:
     """Render the named objects (default: all) from each requested view; PNGs as attachments."""
-    a = req.args
-    names = a.get("objects")
+    a = _params(req)
     scene = bpy.context.scene
-    if names is None:
+    if a.objects is None:
         objs = [o for o in scene.objects if o.type in {"MESH", "CURVE", "CURVES", "POINTCLOUD"}]
     else:
-        objs = objects_named(names, "objects")
+        objs = objects_named(a.objects, "objects")
     if not objs:
         raise OpError(
             protocol.INVALID_INPUT, "nothing to render: the scene has no geometry", "objects"
         )
-    views = a.get("views") or ["three_quarter"]
-    for i, v in enumerate(views):
-        if v not in VIEWS:
-            raise OpError(
-                protocol.INVALID_INPUT, f"unknown view {v!r}; one of {sorted(VIEWS)}", f"views[{i}]"
-            )
-    size = int(a.get("size", 512))
-    if not 64 <= size <= 2048:
-        raise OpError(protocol.INVALID_INPUT, f"must be in 64..2048, got {size}", "size")
-    engine = a.get("engine", "workbench")
-    if engine not in ENGINES:
-        raise OpError(protocol.INVALID_INPUT, f"must be one of {sorted(ENGINES)}", "engine")
-    samples = int(a.get("samples", 16))
-    if not 1 <= samples <= 4096:
-        raise OpError(protocol.INVALID_INPUT, f"must be in 1..4096, got {samples}", "samples")
+    views, size, engine, samples = a.views, a.size, a.engine, a.samples
 
     centre, radius = _bounds(objs)
     made: list[tuple[Any, Any]] = []  # (collection, datablock) to remove afterwards
@@ -160,7 +155,8 @@ def render_views(req: Request) -> dict[str, Any]:
         "cameras": cameras,
         "size": size,
         "engine": engine,
-        "objects": [o.name for o in objs],
+        "objects": listed([o.name for o in objs]),
+        "count": len(objs),
         "bounds_centre": centre.tolist(),
         "bounds_radius": radius,
     }

@@ -2,14 +2,25 @@
 
 from __future__ import annotations
 
+import json
 import os
+import secrets
 from typing import Any
 
 import bpy
 import numpy as np
 
+from recipes.files import confined
 from recipes.measure import mesh_stats
 
+from ..contracts.scene import (
+    MAX_LISTED,
+    DeleteArgs,
+    NoArgs,
+    ObjectInfoArgs,
+    SceneInfoArgs,
+    listed,
+)
 from ..dispatch import REGISTRY, Request, operation
 from ..meshes import get_recipe, read_mesh
 from ..scene import object_named, object_report, objects_named
@@ -30,43 +41,69 @@ def ping(req: Request) -> dict[str, Any]:
     }
 
 
-@operation("scene_info")
+def _entry(obj: bpy.types.Object) -> dict[str, Any]:
+    entry: dict[str, Any] = {
+        "name": obj.name,
+        "type": obj.type,
+        "has_recipe": get_recipe(obj) is not None,
+    }
+    if obj.type == "MESH":
+        entry["vertices"] = len(obj.data.vertices)
+        entry["faces"] = len(obj.data.polygons)
+    return entry
+
+
+@operation("scene_info", args=SceneInfoArgs)
 def scene_info(req: Request) -> dict[str, Any]:
-    """Every object with its type, vertex/face counts and whether it has a recipe."""
-    objs = []
-    for obj in bpy.context.scene.objects:
-        entry: dict[str, Any] = {
-            "name": obj.name,
-            "type": obj.type,
-            "has_recipe": get_recipe(obj) is not None,
-        }
-        if obj.type == "MESH":
-            entry["vertices"] = len(obj.data.vertices)
-            entry["faces"] = len(obj.data.polygons)
-        objs.append(entry)
-    return {"scene": bpy.context.scene.name, "objects": objs, "count": len(objs)}
+    """Every object (the first MAX_LISTED; with full_to all of them, written to that JSON
+    file under the output directory) with its type, vertex/face counts and whether it has a
+    recipe."""
+    a: SceneInfoArgs = req.params
+    scene = bpy.context.scene
+    everything = list(scene.objects)
+    out: dict[str, Any] = {
+        "scene": scene.name,
+        "count": len(everything),
+        "objects": [_entry(o) for o in everything[:MAX_LISTED]],
+        "truncated": len(everything) > MAX_LISTED,
+    }
+    if a.full_to is not None:
+        path = confined([req.settings.out_dir], a.full_to, (".json",), "full_to")
+        body = {"scene": scene.name, "count": len(everything)}
+        body["objects"] = out["objects"] + [_entry(o) for o in everything[MAX_LISTED:]]
+        path.parent.mkdir(parents=True, exist_ok=True)
+        tmp = path.with_name(f".{path.name}.{secrets.token_hex(4)}.tmp")
+        try:
+            tmp.write_text(json.dumps(body, separators=(",", ":")), encoding="utf-8")
+            os.replace(tmp, path)  # atomic: a reader never sees half a file
+        finally:
+            tmp.unlink(missing_ok=True)
+        out["full_path"] = str(path)
+    return out
 
 
-@operation("object_info")
+@operation("object_info", args=ObjectInfoArgs)
 def object_info(req: Request) -> dict[str, Any]:
-    """One object's statistics, materials and recorded recipe."""
-    return object_report(object_named(req.args.get("name")), with_recipe=True)
+    """One object's statistics, materials and recorded recipe (large arrays in it are
+    references to files under the output directory, so it stays small)."""
+    return object_report(object_named(req.params.name), with_recipe=True)
 
 
-@operation("delete_objects", mutating=True)
+@operation("delete_objects", mutating=True, args=DeleteArgs)
 def delete_objects(req: Request) -> dict[str, Any]:
-    """Delete the named objects (all or none: every name is checked first) and their meshes."""
-    objs = objects_named(req.args.get("names"))
+    """Delete the named objects (all or none: every name is checked first) and their meshes.
+    Lists the first MAX_LISTED names deleted, and their count."""
+    objs = objects_named(req.params.names)
     names = [o.name for o in objs]
     for obj in objs:
         data = obj.data
         bpy.data.objects.remove(obj, do_unlink=True)
         if data is not None and data.users == 0:
             getattr(bpy.data, _data_collection(data)).remove(data)
-    return {"deleted": names}
+    return {"deleted": listed(names), "count": len(names)}
 
 
-@operation("clear_scene", mutating=True)
+@operation("clear_scene", mutating=True, args=NoArgs)
 def clear_scene(req: Request) -> dict[str, Any]:
     """Remove every object and orphaned datablock: an empty scene."""
     objs = list(bpy.context.scene.objects)
@@ -77,10 +114,10 @@ def clear_scene(req: Request) -> dict[str, Any]:
     return {"deleted": len(objs)}
 
 
-@operation("mesh_arrays")
+@operation("mesh_arrays", args=ObjectInfoArgs)
 def mesh_arrays_op(req: Request) -> dict[str, Any]:
     """The object's evaluated world-space mesh as attachments (for checks and export)."""
-    obj = object_named(req.args.get("name"))
+    obj = object_named(req.params.name)
     arrays = read_mesh(obj)
     req.out_attachments.update(
         vertices=arrays.vertices,

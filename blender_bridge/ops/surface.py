@@ -25,7 +25,6 @@ import bpy
 import numpy as np
 from scipy.spatial import Delaunay
 
-from recipes import checks
 from recipes.errors import InvalidInput, LimitExceeded
 from recipes.frames import rotation_minimizing_frames
 from recipes.growth import grow_curve, grow_surface
@@ -35,6 +34,12 @@ from recipes.meshops import edge_topology, triangulate
 from recipes.sweep import sweep
 
 from .. import protocol
+from ..contracts.surface import (
+    GROWTH_VERTICES,
+    DifferentialGrowthArgs,
+    ShadeSmoothArgs,
+    SubdivideArgs,
+)
 from ..dispatch import OpError, Request, operation
 from ..meshes import (
     create_object,
@@ -46,10 +51,8 @@ from ..meshes import (
     write_mesh,
 )
 from ..scene import new_name, object_named, object_report
-from .vessel import max_vertices
 
 HISTORY_KEY = "bp_history"
-MAX_LEVELS = 4
 
 
 # ----------------------------------------------------------------------------- shared helpers
@@ -162,10 +165,6 @@ def subdivided_mesh(me: bpy.types.Mesh, matrix: Any, levels: int) -> bpy.types.M
     return evaluated_copy(me, matrix, setup)
 
 
-def check_levels(value: Any, field: str, lo: int = 1, hi: int = MAX_LEVELS) -> int:
-    return checks.integer(value, field, lo, hi)
-
-
 def subdivision_cap(
     mesh: MeshArrays, levels: int, cap: int, field: str = "levels"
 ) -> dict[str, int]:
@@ -183,13 +182,13 @@ def subdivision_cap(
 # ----------------------------------------------------------------------------- subdivide
 
 
-@operation("subdivide", mutating=True)
+@operation("subdivide", mutating=True, args=SubdivideArgs)
 def subdivide(req: Request) -> dict[str, Any]:
     """Catmull-Clark subdivision applied to the target's mesh (atomic swap, see module doc)."""
-    a = req.args
-    obj = mesh_target(a.get("target"))
-    levels = check_levels(a.get("levels", 1), "levels")
-    cap = max_vertices(req)
+    a: SubdivideArgs = req.params
+    obj = mesh_target(a.target)
+    levels = a.levels
+    cap = req.vertex_cap
     before = mesh_stats(read_mesh(obj))
     pred = subdivision_cap(mesh_arrays(obj.data), levels, cap)
     t0 = time.perf_counter()
@@ -212,22 +211,15 @@ def subdivide(req: Request) -> dict[str, Any]:
 # ----------------------------------------------------------------------------- shade_smooth
 
 
-@operation("shade_smooth", mutating=True)
+@operation("shade_smooth", mutating=True, args=ShadeSmoothArgs)
 def shade_smooth(req: Request) -> dict[str, Any]:
     """Smooth or flat shading, set on the mesh data (Mesh.shade_smooth / shade_flat: the
     catalogue's rule 4, the operator leaves sharp_face on bmesh-made meshes)."""
-    a = req.args
-    obj = object_named(a.get("target"), "target")
+    a: ShadeSmoothArgs = req.params
+    obj = object_named(a.target, "target")
     if obj.type != "MESH":
         raise OpError(protocol.INVALID_INPUT, f"{obj.name!r} is a {obj.type}, not a mesh", "target")
-    smooth = a.get("smooth", True)
-    if not isinstance(smooth, bool):
-        raise InvalidInput("smooth", f"must be true or false, got {smooth!r}")
-    angle = a.get("sharp_angle_deg")
-    if angle is not None:
-        angle = checks.number(angle, "sharp_angle_deg", 0.0, 180.0)
-        if not smooth:
-            raise InvalidInput("sharp_angle_deg", "only applies with smooth=true")
+    smooth, angle = a.smooth, a.sharp_angle_deg
     me = obj.data
     if smooth:
         me.shade_smooth()
@@ -245,8 +237,6 @@ def shade_smooth(req: Request) -> dict[str, Any]:
 
 
 # ----------------------------------------------------------------------------- growth
-
-GROWTH_PRESETS = ("disc", "circle")
 
 
 def disc_preset(radius: float, rings: int, seed: int) -> MeshArrays:
@@ -325,32 +315,14 @@ def group_weights(obj: bpy.types.Object, group: str, field: str) -> np.ndarray:
     return np.clip(w, 0.0, 1.0)
 
 
-def _opt_number(a: dict[str, Any], key: str, lo: float, hi: float | None = None) -> float | None:
-    v = a.get(key)
-    return None if v is None else checks.number(v, key, lo, hi, lo_open=True)
-
-
-@operation("differential_growth", mutating=True)
+@operation("differential_growth", mutating=True, args=DifferentialGrowthArgs)
 def differential_growth(req: Request) -> dict[str, Any]:
     """Grow a surface (triangles) or a closed curve with recipes.growth; writes a NEW object
     (world space) unless replace_target, which swaps the grown mesh into the target."""
-    a = req.args
-    mode = a.get("mode", "surface")
-    if mode not in ("surface", "curve"):
-        raise InvalidInput("mode", f"must be 'surface' or 'curve', got {mode!r}")
-    target, preset = a.get("target"), a.get("preset")
-    if (target is None) == (preset is None):
-        raise InvalidInput("target", "give exactly one of target (an object) or preset")
-    seed = checks.integer(a.get("seed", 0), "seed", 0, 2**63 - 1)
-    cap = max_vertices(req)
-    vcap = checks.integer(a.get("max_vertices") or min(cap, 200_000), "max_vertices", 3, cap)
-    max_seconds = checks.number(a.get("max_seconds", 60.0), "max_seconds", 0.0, 3600.0, True)
-    replace = bool(a.get("replace_target", False))
-    if replace and target is None:
-        raise InvalidInput("replace_target", "needs a target object to replace")
-    tube = _opt_number(a, "tube_radius", 0.0)
-    if tube is not None and mode != "curve":
-        raise InvalidInput("tube_radius", "only applies to mode='curve'")
+    a: DifferentialGrowthArgs = req.params
+    mode, target, replace, tube = a.mode, a.target, a.replace_target, a.tube_radius
+    cap = req.vertex_cap
+    vcap = a.max_vertices or min(cap, GROWTH_VERTICES)  # vertex_cap refused one over the host's
     obj = None
     weights = None
     curve_pts = None
@@ -361,42 +333,29 @@ def differential_growth(req: Request) -> dict[str, Any]:
             raise InvalidInput("mode", f"{cu.name!r} is a curve: grow it with mode='curve'")
         if replace:
             raise InvalidInput("replace_target", "a curve object is not replaced by a mesh")
-        if a.get("weights_group") is not None:
-            raise InvalidInput("weights_group", "weights apply to mode='surface' targets only")
         if len(cu.data.splines) != 1 or not cu.data.splines[0].use_cyclic_u:
             raise InvalidInput("target", f"{cu.name!r} needs exactly one closed (cyclic) spline")
         curve_pts = read_curve_points(cu)
     elif target is not None:
         obj = mesh_target(target, need_faces=mode == "surface")
         arrays = read_mesh(obj, evaluated=False)
-        if a.get("weights_group") is not None:
-            weights = group_weights(obj, a["weights_group"], "weights_group")
-    else:
-        if preset not in GROWTH_PRESETS:
-            raise InvalidInput("preset", f"must be one of {list(GROWTH_PRESETS)}, got {preset!r}")
-        want = "surface" if preset == "disc" else "curve"
-        if mode != want:
-            raise InvalidInput("preset", f"{preset!r} is a {want} preset; use mode={want!r}")
-        if a.get("weights_group") is not None:
-            raise InvalidInput("weights_group", "needs a target object with vertex groups")
-        radius = checks.number(a.get("preset_radius", 0.1), "preset_radius", 0, 100, True)
-        res = checks.integer(a.get("preset_resolution", 12 if preset == "disc" else 64),
-                             "preset_resolution", 3, 200 if preset == "disc" else 20_000)  # fmt: skip
+        if a.weights_group is not None:
+            weights = group_weights(obj, a.weights_group, "weights_group")
     kw = {
-        "iterations": a.get("iterations", 50),
-        "growth_rate": a.get("growth_rate", 0.02),
-        "rest_length": a.get("rest_length"),
-        "split_length": a.get("split_length"),
-        "repulsion_radius": a.get("repulsion_radius"),
-        "attraction": a.get("attraction", 0.5),
-        "repulsion": a.get("repulsion", 0.5),
-        "noise": a.get("noise", 0.0),
-        "noise_scale": a.get("noise_scale"),
+        "iterations": a.iterations,
+        "growth_rate": a.growth_rate,
+        "rest_length": a.rest_length,
+        "split_length": a.split_length,
+        "repulsion_radius": a.repulsion_radius,
+        "attraction": a.attraction,
+        "repulsion": a.repulsion,
+        "noise": a.noise,
+        "noise_scale": a.noise_scale,
         "max_vertices": vcap,
-        "seed": seed,
+        "seed": a.seed,
     }
     t0 = time.perf_counter()
-    deadline = t0 + max_seconds
+    deadline = t0 + a.max_seconds
     timed_out = [False]
 
     def progress(it: int, total: int, n: int) -> bool:
@@ -407,13 +366,13 @@ def differential_growth(req: Request) -> dict[str, Any]:
             return False
         return True
 
-    name = new_name(a.get("name"), "Growth")
-    smooth = bool(a.get("smooth", True))
+    name = new_name(a.name, "Growth")
+    smooth = a.smooth
     if mode == "surface":
         if obj is None:
-            arrays = disc_preset(radius, res, seed)
-        kw["smoothing"] = a.get("smoothing", 0.1)
-        kw["boundary_stiffness"] = a.get("boundary_stiffness", 0.0)
+            arrays = disc_preset(a.preset_radius, a.preset_resolution, a.seed)
+        kw["smoothing"] = a.smoothing
+        kw["boundary_stiffness"] = a.boundary_stiffness
         if weights is not None:
             kw["weights"] = weights
         grown = grow_surface(arrays, progress=progress, **kw)
@@ -426,11 +385,7 @@ def differential_growth(req: Request) -> dict[str, Any]:
         elif obj is not None:
             pts = curve_loop(arrays, "target")
         else:
-            pts = circle_preset(radius, res, seed)
-        if a.get("boundary_stiffness") not in (None, 0, 0.0):
-            raise InvalidInput("boundary_stiffness", "only applies to mode='surface'")
-        if weights is not None:
-            raise InvalidInput("weights_group", "weights apply to mode='surface' targets only")
+            pts = circle_preset(a.preset_radius, a.preset_resolution, a.seed)
         grown_c = grow_curve(pts, progress=progress, **kw)
         stats = grown_c.stats
         X = grown_c.points
@@ -470,7 +425,7 @@ def differential_growth(req: Request) -> dict[str, Any]:
     }
     growth["finite"] = True
     growth["seconds"] = round(elapsed, 4)
-    growth["max_seconds"] = max_seconds
+    growth["max_seconds"] = a.max_seconds
     growth["mode"] = mode
     out["growth"] = growth
     return out

@@ -14,6 +14,7 @@ from typing import Any
 import bpy
 
 from .. import protocol
+from ..contracts.scene import NoArgs
 from ..dispatch import OpError, Request, operation
 from ..tempfiles import written_bytes
 
@@ -54,7 +55,7 @@ def _view_info(area: Any, region: Any) -> dict[str, Any]:
     }
 
 
-@operation("viewport_screenshot")
+@operation("viewport_screenshot", args=NoArgs)
 def viewport_screenshot(req: Request) -> dict[str, Any]:
     """Capture the largest 3D Viewport (header and side bars included) as a PNG attachment."""
     if bpy.app.background:

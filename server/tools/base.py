@@ -159,6 +159,8 @@ class ToolSpec:
     timeout: float = 120.0
     #: The tool group (`serve --tools`, BP_TOOLS): the declaring module's GROUP.
     group: str = "scene"
+    #: Only an interactive Blender can answer it: listed only when attached to a bridge.
+    gui_only: bool = False
 
 
 TOOLS: dict[str, ToolSpec] = {}
@@ -174,6 +176,7 @@ def tool(
     idempotent: bool = False,
     title: str | None = None,
     timeout: float = 120.0,
+    gui_only: bool = False,
 ) -> Callable[[Callable[[ToolEnv, Any], Output]], Callable[[ToolEnv, Any], Output]]:
     """Declare a tool: its argument model, result model, MCP annotations and time limit (s)."""
 
@@ -189,6 +192,7 @@ def tool(
             handler=fn,
             description=inspect.cleandoc(fn.__doc__ or ""),
             timeout=timeout,
+            gui_only=gui_only,
             annotations=ToolAnnotations(
                 title=title or name.replace("_", " "),
                 read_only_hint=read_only,
@@ -220,13 +224,9 @@ def validation_error_result(exc: ValidationError) -> CallToolResult:
 TIMEOUT_ARG = "timeout_s"
 
 
-#: The listing's entry for timeout_s (every tool takes it; kept short, it is in every tool).
-TIMEOUT_SCHEMA = {
-    "type": "number",
-    "exclusiveMinimum": 0,
-    "maximum": 3600,
-    "description": "Call time limit (s); default the tool's own, capped by BP_CALL_TIMEOUT.",
-}
+#: The listing's entry for timeout_s (every tool takes it, so it is kept short; what it does
+#: is said once, in the server's instructions).
+TIMEOUT_SCHEMA = {"type": "number", "exclusiveMinimum": 0, "maximum": 3600}
 
 
 def _signature(model: type[BaseModel]) -> inspect.Signature:

@@ -11,187 +11,46 @@ material). The target is replaced atomically: a failed call changes nothing.
 from __future__ import annotations
 
 import io
-from typing import Annotated, Any, Literal
 
 from PIL import Image
-from pydantic import BaseModel, Field, model_validator
+
+from blender_bridge.contracts.cavity import (
+    AddCavityArgs,
+    AddCavityResult,
+    AddEllipsoidArgs,
+    AssignCavityMaterialArgs,
+    AssignMaterialResult,
+    CavityReport,
+    CutawayArgs,
+    CutawayResult,
+)
 
 from ..images import compose_sheet, fit, png_path_in
-from ..models import (
-    CyclesSamples,
-    ObjectName,
-    ObjectResult,
-    PngSavePath,
-    Point3,
-    PositiveFloat,
-    RenderEngine,
-    summarize,
-)
-from .base import FieldError, Output, ToolEnv, tool
+from ..models import ObjectResult, summarize
+from .base import Output, ToolEnv, tool
 
 GROUP = "surfaces"
-
-Solver = Literal["MANIFOLD", "EXACT", "FLOAT"]
-SemiAxes = tuple[PositiveFloat, PositiveFloat, PositiveFloat]
-Unit = Annotated[float, Field(ge=0, le=1, allow_inf_nan=False)]
-Color = Annotated[list[Unit], Field(min_length=3, max_length=4)]
-MaterialName = Annotated[str, Field(min_length=1, max_length=63)]
-
-SOLVER_HELP = (
-    "Boolean solver: MANIFOLD (fast; needs closed manifold inputs, so EXACT is used "
-    "automatically when an input is not one or MANIFOLD changed nothing), EXACT (robust, "
-    "slower), FLOAT (fastest, least robust; does not carry materials, the cavity attribute "
-    "still does)."
-)
-
 
 # ----------------------------------------------------------------------------- add_ellipsoid
 
 
-class AddEllipsoidArgs(BaseModel):
-    center: Point3 = Field((0.0, 0.0, 0.0), description="Centre [x, y, z] (m), world space.")
-    semi_axes: SemiAxes = Field(
-        description="Semi-axes along the (rotated) local X, Y, Z (m), each > 0.",
-        examples=[[0.02, 0.016, 0.031]],
-    )
-    rotation_deg: Point3 | None = Field(
-        None, description="Euler XYZ rotation in degrees about the centre (X applied first)."
-    )
-    subdivisions: int = Field(
-        3,
-        ge=0,
-        le=6,
-        description="Icosphere subdivisions: 10*4^s + 2 vertices (3: 642, 4: 2,562).",
-    )
-    material: MaterialName | None = Field(None, description="Material name (created if new).")
-    color: Color | None = Field(None, description="Material viewport colour [r, g, b(, a)] 0..1.")
-    smooth: bool = Field(True, description="Smooth shading.")
-    name: ObjectName = "Ellipsoid"
-
-
 @tool("add_ellipsoid", AddEllipsoidArgs, ObjectResult, title="Add ellipsoid (closed mesh)")
 def add_ellipsoid(env: ToolEnv, args: AddEllipsoidArgs) -> Output:
-    """Add a closed, outward-oriented ellipsoid mesh (subdivided icosahedron on the ellipsoid).
+    """Add a closed, outward-oriented ellipsoid mesh (a part, or a cutter for add_cavity).
 
-    Use it as a part, or as a custom cutter for add_cavity (cutter=its name). Every vertex lies
-    on the ellipsoid, so its volume is slightly below 4/3 pi a b c (-0.86 % at subdivisions 3).
+    A subdivided icosahedron on the ellipsoid: `center` and `semi_axes` (along the rotated
+    local X, Y, Z) in metres, world space; `rotation_deg` Euler XYZ in degrees about the
+    centre (X applied first); `subdivisions` s gives 10*4^s + 2 vertices (3: 642, 4: 2,562).
+    `material` is created if new, `color` its viewport colour [r, g, b(, a)] in 0..1. Use it
+    as a part, or as a custom cutter for add_cavity (cutter=its name). Every vertex lies on
+    the ellipsoid, so its volume is slightly below 4/3 pi a b c (-0.86 % at subdivisions 3).
     """
-    res, _ = env.call("add_ellipsoid", args.model_dump())
+    res, _ = env.call("add_ellipsoid", args)
     obj = ObjectResult.model_validate(res)
     return Output(obj, summarize(obj))
 
 
 # ----------------------------------------------------------------------------- add_cavity
-
-
-class CutterInfo(BaseModel):
-    name: str
-    vertices: int
-    faces: int
-    volume: float | None = Field(description="the cutter's enclosed volume (m^3)")
-
-
-class CavityReport(BaseModel):
-    cavity_id: int = Field(description="this cavity's id in the face attribute bp_cavity")
-    solver_requested: str
-    solver_used: str
-    fallback_reason: str | None = Field(description="why another solver than asked was used")
-    verdict: str = Field(
-        description="'carved' (enclosed, removed ~ the cutter's volume), 'partial' (less: "
-        "overlaps an earlier cavity), 'opened the shell' (breaks through the outer surface, or "
-        "the result is no longer closed), 'unexpected', or 'invalid input' (target not closed: "
-        "the volume cannot be checked)"
-    )
-    message: str
-    volume_before: float | None = Field(description="target volume before (m^3)")
-    volume_after: float | None = Field(description="target volume after (m^3)")
-    volume_drop: float | None = Field(description="volume removed (m^3)")
-    expected_drop: float = Field(description="the cutter's own volume (m^3): a full carve")
-    relative_error: float | None = Field(description="(drop - expected) / expected")
-    closed_shells_before: int
-    closed_shells_after: int
-    enclosed: bool = Field(description="the cavity is closed off from the outside")
-    opens_outside: bool | None = Field(description="the cavity broke through the outer surface")
-    merged_with: list[int] = Field(description="earlier cavity ids this one joined")
-    new_shell: bool = Field(description="a new closed shell (the cavity wall) appeared")
-    boundary_edges_added: int
-    cavity_faces: int = Field(description="faces made from the cutter (the cavity wall)")
-    material: str | None
-    material_faces: int = Field(description="cavity faces that carry the material")
-    material_via: str | None = Field(description="how the material got onto the cavity faces")
-    cutter: CutterInfo
-    cutter_removed: str | None = Field(None, description="the cutter object that was deleted")
-    boolean_ms: float
-
-
-class AddCavityResult(ObjectResult):
-    cavity: CavityReport
-    subdivided_first: int = 0
-
-
-class AddCavityArgs(BaseModel):
-    target: ObjectName = Field(description="The mesh to carve (a closed solid for the checks).")
-    center: Point3 | None = Field(
-        None, description="Ellipsoid cutter centre [x, y, z] (m), world space."
-    )
-    semi_axes: SemiAxes | None = Field(
-        None,
-        description="Ellipsoid cutter semi-axes (m), each > 0.",
-        examples=[[0.02, 0.016, 0.031]],
-    )
-    rotation_deg: Point3 | None = Field(
-        None, description="Ellipsoid cutter rotation, Euler XYZ degrees about its centre."
-    )
-    cutter_subdivisions: int = Field(
-        3, ge=0, le=5, description="Ellipsoid cutter resolution: 10*4^s + 2 vertices (3: 642)."
-    )
-    cutter: ObjectName | None = Field(
-        None,
-        description="Instead of an ellipsoid: the name of any closed mesh object to carve with "
-        "(it is deleted afterwards).",
-    )
-    solver: Solver = Field("MANIFOLD", description=SOLVER_HELP)
-    subdivide_first: int = Field(
-        0,
-        ge=0,
-        le=3,
-        description="Catmull-Clark levels applied to the target BEFORE the boolean (catalogue "
-        "rule: subdivide before, never after, a boolean).",
-    )
-    material: MaterialName | None = Field(
-        None,
-        description="Material for the cavity walls (e.g. 'endocardium'; created if new). "
-        "Default: none (the walls stay recorded in bp_cavity for assign_cavity_material).",
-    )
-    color: Color | None = Field(None, description="Colour of a new cavity material, 0..1.")
-    rel_tol: float = Field(
-        0.02,
-        gt=0,
-        le=1,
-        description="Accepted relative error of the removed volume for the verdict 'carved'.",
-    )
-    require_enclosed: bool = Field(
-        False,
-        description="Fail (and change nothing) unless the cavity ends up enclosed (not open to "
-        "the outside).",
-    )
-    max_vertices: int | None = Field(None, ge=1, description="Vertex cap for the result.")
-
-    @model_validator(mode="after")
-    def _check(self) -> AddCavityArgs:
-        shape = self.center is not None or self.semi_axes is not None
-        if self.cutter is not None and (shape or self.rotation_deg is not None):
-            raise FieldError("cutter", "give either cutter (an object) or center + semi_axes")
-        if self.cutter is None:
-            if self.center is None:
-                raise FieldError("center", "needed (or give cutter, a closed object)")
-            if self.semi_axes is None:
-                raise FieldError("semi_axes", "needed: three semi-axes (m) > 0")
-        if self.color is not None and self.material is None:
-            raise FieldError("color", "needs material (the cavity material's name)")
-        if self.cutter is not None and self.cutter == self.target:
-            raise FieldError("cutter", "must be another object than the target")
-        return self
 
 
 def cavity_summary(obj: ObjectResult, cav: CavityReport) -> str:
@@ -207,16 +66,26 @@ def cavity_summary(obj: ObjectResult, cav: CavityReport) -> str:
 
 @tool("add_cavity", AddCavityArgs, AddCavityResult, destructive=True, timeout=300.0)
 def add_cavity(env: ToolEnv, args: AddCavityArgs) -> Output:
-    """Carve a cavity (boolean DIFFERENCE) out of a mesh: an ellipsoid, or any closed cutter.
+    """Carve a cavity out of a closed mesh (boolean DIFFERENCE, verified): an ellipsoid or a cutter.
 
-    MANIFOLD by default, EXACT as automatic fallback (reported). The result is verified, never
-    trusted: volume removed vs the cutter's volume, still watertight, and where the new faces
-    lie: enclosed (a new inner shell), merged with an earlier cavity, or open to the outside
-    (verdict 'opened the shell': the cutter crossed the outer surface). A cutter that carves
-    nothing is an error. The cavity walls carry `material` and the face attribute bp_cavity.
-    Cavities may overlap. Atomic: on any failure the target is unchanged.
+    The cutter: an ellipsoid (`center`, `semi_axes` in metres, world space; `rotation_deg`
+    Euler XYZ degrees about its centre; `cutter_subdivisions` s: 10*4^s + 2 vertices), or
+    `cutter`, the name of any closed mesh object (deleted afterwards).
+    `solver`: MANIFOLD (fast; needs closed manifold inputs, so EXACT is used automatically
+    when an input is not one or MANIFOLD changed nothing, and reported), EXACT (robust,
+    slower), FLOAT (fastest, least robust; does not carry materials, the cavity attribute
+    still does). `subdivide_first`: Catmull-Clark levels applied to the target BEFORE the
+    boolean (catalogue rule: subdivide before, never after, a boolean).
+    The result is verified, never trusted: volume removed vs the cutter's volume (within
+    `rel_tol` for the verdict 'carved'), still watertight, and where the new faces lie:
+    enclosed (a new inner shell), merged with an earlier cavity, or open to the outside
+    (verdict 'opened the shell': the cutter crossed the outer surface; with
+    `require_enclosed` that fails and changes nothing). A cutter that carves nothing is an
+    error. The cavity walls carry `material` (e.g. 'endocardium', created if new, `color`
+    0..1) and the face attribute bp_cavity (for assign_cavity_material). Cavities may
+    overlap. `max_vertices` caps the result. Atomic: on any failure the target is unchanged.
     """
-    res, _ = env.call("add_cavity", args.model_dump())
+    res, _ = env.call("add_cavity", args)
     out = AddCavityResult.model_validate(res)
     return Output(out, cavity_summary(out, out.cavity))
 
@@ -224,65 +93,20 @@ def add_cavity(env: ToolEnv, args: AddCavityArgs) -> Output:
 # ----------------------------------------------------------------------------- materials
 
 
-class AssignCavityMaterialArgs(BaseModel):
-    target: ObjectName
-    material: MaterialName = Field("endocardium", description="Material for the cavity walls.")
-    rule: Literal["cutter", "normal", "height"] = Field(
-        "cutter",
-        description="'cutter': the faces add_cavity made from its cutters (exact, default); "
-        "'normal': faces whose normal points toward `center` (dot > threshold; catalogue "
-        "heuristic, fails where the outer surface curves in); 'height': faces whose centre "
-        "is below threshold_z.",
-    )
-    cavities: list[Annotated[int, Field(ge=1)]] | None = Field(
-        None, min_length=1, description="Rule 'cutter': only these cavity ids (default: all)."
-    )
-    center: Point3 | None = Field(
-        None, description="Rule 'normal': the point (m) walls face (default: bounding-box centre)."
-    )
-    threshold: float = Field(
-        0.3, ge=-1, le=1, description="Rule 'normal': minimum cosine between normal and centre."
-    )
-    threshold_z: float | None = Field(
-        None, allow_inf_nan=False, description="Rule 'height': world Z (m) below which faces match."
-    )
-    color: Color | None = Field(
-        None, description="Viewport colour [r, g, b(, a)] 0..1 (default: the material's own)."
-    )
-    base_material: MaterialName | None = Field(
-        None,
-        description="Material for the other faces when the mesh has no material yet "
-        "(e.g. 'myocardium').",
-    )
-
-    @model_validator(mode="after")
-    def _check(self) -> AssignCavityMaterialArgs:
-        if self.rule == "height" and self.threshold_z is None:
-            raise FieldError("threshold_z", "needed with rule='height'")
-        if self.rule != "cutter" and self.cavities is not None:
-            raise FieldError("cavities", "only applies to rule='cutter'")
-        return self
-
-
-class AssignMaterialResult(ObjectResult):
-    rule: str
-    material: str
-    material_created: bool
-    color: list[float] | None
-    slot: int
-    assigned_faces: int
-    faces_per_material: dict[str, int]
-
-
 @tool("assign_cavity_material", AssignCavityMaterialArgs, AssignMaterialResult, idempotent=True)
 def assign_cavity_material(env: ToolEnv, args: AssignCavityMaterialArgs) -> Output:
     """Give cavity walls their own material (a viewport colour shows in render_preview).
 
-    Default rule 'cutter' uses the faces add_cavity recorded (exact); 'normal' and 'height'
-    are the catalogue's heuristics for meshes carved elsewhere. A rule that matches no face
-    is an error.
+    Rules: 'cutter' (default, exact) takes the faces add_cavity recorded, all cavities or
+    the ids in `cavities`; 'normal' takes faces whose normal points toward `center` (m,
+    default the bounding-box centre) with cosine above `threshold` (the catalogue's
+    heuristic, fails where the outer surface curves in); 'height' takes faces whose centre
+    lies below world Z `threshold_z` (m). A rule that matches no face is an error.
+    `color`: viewport colour [r, g, b(, a)] in 0..1 (default the material's own).
+    `base_material` (e.g. 'myocardium') goes on the other faces when the mesh has no
+    material yet.
     """
-    res, _ = env.call("assign_cavity_material", args.model_dump())
+    res, _ = env.call("assign_cavity_material", args)
     out = AssignMaterialResult.model_validate(res)
     per = ", ".join(f"{k}: {v}" for k, v in out.faces_per_material.items())
     return Output(
@@ -295,57 +119,20 @@ def assign_cavity_material(env: ToolEnv, args: AssignCavityMaterialArgs) -> Outp
 # ----------------------------------------------------------------------------- cut-away
 
 
-class CutawayArgs(BaseModel):
-    objects: list[ObjectName] | None = Field(
-        None, min_length=1, description="Mesh objects to cut (default: every mesh)."
-    )
-    axis: Literal["x", "y", "z"] = Field(
-        "y",
-        description="Normal of the cutting plane. The half toward the camera is removed: "
-        "y cuts away -y (seen from the front), x cuts away +x (from the side), z cuts away "
-        "+z (from the top).",
-    )
-    offset: float | None = Field(
-        None, allow_inf_nan=False, description="Plane position along axis (m); default: centre."
-    )
-    view: Literal["section", "three_quarter", "both"] = Field(
-        "both", description="The view facing the cut, a three-quarter view, or both side by side."
-    )
-    size: int = Field(512, ge=64, le=1024, description="Image height (and width per view), px.")
-    engine: RenderEngine = "workbench"
-    samples: CyclesSamples = 16
-    save_path: PngSavePath = None
-
-
-class CutInfo(BaseModel):
-    name: str
-    solver: str
-    faces: int
-
-
-class CutawayResult(BaseModel):
-    objects: list[str]
-    axis: str
-    offset: float = Field(description="plane position along the axis (m)")
-    removed_side: str = Field(description="'+' or '-': which half was cut away")
-    views: list[str]
-    cut: list[CutInfo]
-    width: int
-    height: int
-    image_bytes: int
-    saved_path: str | None = None
-
-
 @tool("cutaway_preview", CutawayArgs, CutawayResult, read_only=True, idempotent=True, timeout=300.0)
 def cutaway_preview(env: ToolEnv, args: CutawayArgs) -> Output:
-    """Render objects cut open by an axis plane so inner cavities show (e.g. a heart's chambers).
+    """Render meshes cut open by an axis plane so inner cavities show (e.g. a heart's chambers).
 
-    The cut is made on temporary copies (boolean with a half-space box, section faces filled
-    and flat); the scene is not changed. Returns the PNG as image content.
+    The half toward the camera is removed: axis y cuts away -y (seen from the front), x cuts
+    away +x (from the side), z cuts away +z (from the top); `offset` places the plane along
+    the axis (m, default the objects' centre). `view`: the view facing the cut ('section'),
+    a three-quarter view, or both side by side; `size`: image height (and width per view) in
+    px. The cut is made on temporary copies (boolean with a half-space box, section faces
+    filled and flat); the scene is not changed. Returns the PNG as image content; `save_path`
+    also writes it, relative to the output directory.
     """
     save = png_path_in(env.settings.out_dir, args.save_path) if args.save_path else None
-    args_d: dict[str, Any] = args.model_dump(exclude={"save_path"})
-    res, att = env.call("cutaway_preview", args_d)
+    res, att = env.call("cutaway_preview", args.model_copy(update={"save_path": None}))
     views = res["views"]
     pngs = [att[f"view_{v}"] for v in views]
     png = (

@@ -9,36 +9,13 @@ says whether it is enabled.
 
 from __future__ import annotations
 
-from typing import Any
-
-from pydantic import BaseModel, Field
+from blender_bridge.contracts.code import CodeResult, ExecuteCodeArgs
 
 from .base import Output, ToolEnv, tool
 
 GROUP = "code"
 
 CODE_TOOL = "execute_blender_code"
-
-
-class ExecuteCodeArgs(BaseModel):
-    code: str = Field(
-        min_length=1,
-        max_length=200_000,
-        description="Python source run inside Blender with `bpy` imported. Set a variable "
-        "`result` to return data (JSON-serializable, else its repr is returned); print() output "
-        "is captured. Units are metres. If it raises, every datablock it created is removed.",
-        examples=["import bpy\nresult = [o.name for o in bpy.context.scene.objects]"],
-    )
-
-
-class CodeResult(BaseModel):
-    stdout: str = Field(description="what the snippet printed (the last 64,000 characters)")
-    result: Any = Field(None, description="the snippet's `result` variable")
-    result_is_repr: bool = Field(
-        False, description="true when `result` was not JSON-serializable and is its repr()"
-    )
-    created: list[str] = Field(default_factory=list, description="objects the snippet added")
-    removed: list[str] = Field(default_factory=list, description="objects the snippet removed")
 
 
 @tool(
@@ -53,19 +30,23 @@ def execute_blender_code(env: ToolEnv, args: ExecuteCodeArgs) -> Output:
     """Run a Python snippet inside Blender — an escape hatch for what no typed tool does yet.
 
     Prefer the typed tools: they validate input, record a recipe and report statistics. The
-    snippet gets `bpy`; set `result` to return data; printed output is returned. Objects it
-    creates have no recipe (edit_object cannot rebuild them). A snippet that raises leaves no
-    new datablocks behind, but changes to existing ones are not undone.
+    snippet gets `bpy`; units are metres. Set `result` to return data (JSON, else its repr;
+    at most 8,000 bytes: write bulky data to a file under the output directory); the tail of
+    what it prints (6,000 characters) and the first 50 objects it added or removed come back.
+    Objects it creates have no recipe (edit_object cannot rebuild them). A snippet that raises
+    leaves no new datablocks behind, but changes to existing ones are not undone.
     """
     env.progress(0, 1, "running the snippet in Blender")
-    res, _ = env.call("execute_code", {"code": args.code})
+    res, _ = env.call("execute_code", args)
     out = CodeResult.model_validate(res)
     env.progress(1, 1, "done")
     parts = [f"ran {len(args.code.splitlines())} line(s)"]
     if out.created:
-        parts.append(f"created {', '.join(out.created[:10])}")
+        more = " ..." if out.created_count > 10 else ""
+        parts.append(f"created {out.created_count}: {', '.join(out.created[:10])}{more}")
     if out.removed:
-        parts.append(f"removed {', '.join(out.removed[:10])}")
+        more = " ..." if out.removed_count > 10 else ""
+        parts.append(f"removed {out.removed_count}: {', '.join(out.removed[:10])}{more}")
     if out.result is not None:
         shown = str(out.result)
         parts.append(f"result: {shown[:200]}{' ...' if len(shown) > 200 else ''}")

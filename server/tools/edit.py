@@ -11,43 +11,32 @@ from __future__ import annotations
 
 from typing import Any
 
-from pydantic import BaseModel, Field, ValidationError
+from pydantic import ValidationError
 
 from blender_bridge import protocol
+from blender_bridge.contracts.scene import EditObjectArgs, EditResult, ObjectInfoArgs, RebuildArgs
 
 from ..bridge_client import BridgeError
-from ..models import ObjectName, ObjectResult
-from .base import TOOLS, Output, ToolEnv, describe_validation_error, tool
+from ..models import ObjectResult
+from .base import TOOLS, Output, ToolEnv, describe_validation_error, tool, wire_args
 
 GROUP = "scene"
-
-
-class EditObjectArgs(BaseModel):
-    name: ObjectName = Field(description="The object to rebuild (it must have a recipe).")
-    changes: dict[str, Any] = Field(
-        min_length=1,
-        max_length=64,
-        description="Arguments of the recorded call to change, by name, with their new values "
-        "(e.g. {'radius': 0.12} to make a vessel 20% thicker than 0.1, {'segments': 32}); "
-        "every other argument keeps its recorded value. Validated by the original tool's "
-        "schema; see object_info for the recorded arguments.",
-        examples=[{"radius": 0.12}],
-    )
-
-
-class EditResult(BaseModel):
-    name: str = Field(description="the object's name (unchanged)")
-    tool: str = Field(description="the tool whose call was re-run")
-    changes: dict[str, Any] = Field(description="the changed arguments, new values")
-    previous: dict[str, Any] = Field(description="the same arguments' values before the edit")
-    before: ObjectResult = Field(description="statistics before the edit")
-    after: ObjectResult = Field(description="statistics after the edit")
-    recipe: dict[str, Any] = Field(description="the object's new recorded call")
 
 
 def _refuse(message: str, field: str | None) -> BridgeError:
     # BridgeError is the error value tools raise; this one never reached the bridge.
     return BridgeError(protocol.INVALID_INPUT, message, field)
+
+
+def _placeholders(value: Any) -> set[str]:
+    """The attachment names a JSON value refers to ({"$attachment": name})."""
+    if isinstance(value, dict):
+        if len(value) == 1 and "$attachment" in value:
+            return {str(value["$attachment"])}
+        return set().union(*(_placeholders(v) for v in value.values())) if value else set()
+    if isinstance(value, list) and value and isinstance(value[0], (dict, list)):
+        return set().union(*(_placeholders(v) for v in value))
+    return set()
 
 
 def _ratio(old: float | None, new: float | None) -> str:
@@ -64,8 +53,11 @@ def _ratio(old: float | None, new: float | None) -> str:
     title="Edit object (re-run its recipe with changes)",
 )
 def edit_object(env: ToolEnv, args: EditObjectArgs) -> Output:
-    """Rebuild an object from its recorded tool call with some arguments changed.
+    """Re-run an object's recorded call with some arguments changed.
 
+    `changes` maps argument names to new values (e.g. {"radius": 0.12} to make a vessel 20%
+    thicker than 0.1, {"segments": 32}); every other argument keeps its recorded value (see
+    object_info), and the merged call is validated by the original tool's own contract.
     Non-destructive editing: "make the vessel 20% thicker" is changes={"radius": 0.12} when it
     was built with radius 0.1; "two more turns" changes the turns (or the spine). The object
     keeps its name, transform and materials; its mesh and recipe are replaced atomically, and
@@ -73,7 +65,7 @@ def edit_object(env: ToolEnv, args: EditObjectArgs) -> Output:
     """
     steps = 3
     env.progress(0, steps, f"reading the recipe of {args.name}")
-    info, _ = env.call("object_info", {"name": args.name})
+    info, _ = env.call("object_info", ObjectInfoArgs(name=args.name))
     recipe = info.get("recipe")
     if not recipe:
         raise _refuse(
@@ -100,32 +92,37 @@ def edit_object(env: ToolEnv, args: EditObjectArgs) -> Output:
     recorded: dict[str, Any] = dict(recipe.get("args") or {})
     merged = {k: v for k, v in recorded.items() if k in fields} | args.changes
     try:
-        model = spec.args(**merged)
+        model = spec.args.model_validate(merged)
     except ValidationError as exc:
         raise _refuse(*describe_validation_error(exc, prefix="changes.")) from None
-    normalized = model.model_dump(mode="json")
-    # Only the changed arguments take their validated values; everything else is sent exactly
-    # as recorded, so the rebuild repeats the original call but for the change.
+    # Only the changed arguments take their validated values (arrays as attachments of the
+    # request, not JSON rows); everything else is sent exactly as recorded (file references
+    # included), so the rebuild repeats the original call but for the change.
+    attachments: dict[str, Any] = {}
+    normalized = wire_args(model, attachments)
     new_args = recorded | {k: normalized[k] for k in args.changes}
+    used = _placeholders(new_args)
+    attachments = {k: v for k, v in attachments.items() if k in used}
 
     env.check_cancelled()
     env.progress(2, steps, f"rebuilding {args.name} with {tool_name}")
+    rebuild = RebuildArgs(
+        name=args.name, args=new_args, changed=sorted(args.changes), base_args=recipe.get("args")
+    )
     res, _ = env.bridge.call(
         "edit_object",
-        {
-            "name": args.name,
-            "args": new_args,
-            "changed": sorted(args.changes),
-            "base_args": recipe.get("args"),
-        },
+        rebuild.model_dump(mode="json"),
+        attachments,
         # The rebuild takes as long as the original tool may (a growth can run for minutes).
         timeout=min(max(spec.timeout, env.timeout or 0.0), env.settings.call_timeout),
     )
     env.progress(3, steps, "done")
+    # The changed values as the new recipe records them: a large array as its file reference.
+    now = (res.get("recipe") or {}).get("args") or {}
     out = EditResult(
         name=res["name"],
         tool=res["tool"],
-        changes={k: new_args[k] for k in args.changes},
+        changes={k: now.get(k, normalized[k]) for k in args.changes},
         previous={k: recorded.get(k) for k in args.changes},
         before=ObjectResult.model_validate(res["before"]),
         after=ObjectResult.model_validate(res["after"]),

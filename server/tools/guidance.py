@@ -13,7 +13,9 @@ from __future__ import annotations
 from typing import Any, Literal
 
 import anyio
-from pydantic import BaseModel, Field, ValidationError
+from pydantic import Field, ValidationError
+
+from blender_bridge.contracts.base import Contract, Record
 
 from .. import techniques as cat
 from .base import TOOLS, Output, ToolEnv, describe_validation_error, tool
@@ -23,12 +25,12 @@ GROUP = "guidance"
 Status = Literal["available", "planned"]
 
 
-class ToolRef(BaseModel):
+class ToolRef(Record):
     name: str
     status: Status = Field(description="'available': registered now; 'planned': not yet")
 
 
-class ExampleCall(BaseModel):
+class ExampleCall(Record):
     tool: str
     args: dict[str, Any]
     status: Status
@@ -39,7 +41,7 @@ class ExampleCall(BaseModel):
     note: str = ""
 
 
-class Suggestion(BaseModel):
+class Suggestion(Record):
     technique: str = Field(description="technique id; its page is the resource uri")
     title: str
     score: float = Field(description="keyword evidence: sum of weight x words of each match")
@@ -55,7 +57,7 @@ class Suggestion(BaseModel):
     ready: bool = Field(description="every example call is available and valid")
 
 
-class SuggestResult(BaseModel):
+class SuggestResult(Record):
     request: str
     suggestions: list[Suggestion]
     ambiguous: bool = Field(description="no (or only weak) keyword evidence: ask the user")
@@ -64,14 +66,11 @@ class SuggestResult(BaseModel):
     registered_tools: list[str] = Field(description="the tools this server offers now")
 
 
-class SuggestArgs(BaseModel):
+class SuggestArgs(Contract):
     request: str = Field(
-        min_length=1,
-        max_length=2000,
-        description="The modeling request in the user's words, English or Italian (e.g. "
-        "'a heart with four chambers', 'doppia elica di DNA', 'voronoi foam').",
+        min_length=1, max_length=2000, description="The request, in English or Italian."
     )
-    limit: int = Field(3, ge=1, le=20, description="How many techniques to return at most.")
+    limit: int = Field(3, ge=1, le=20, description="Techniques to return at most.")
 
 
 #: Below this score a match is one weak word ('spine', 'frame'): still shown, but ask too.
@@ -169,9 +168,10 @@ def _summary(res: SuggestResult) -> str:
     title="Suggest a modeling technique",
 )
 def suggest_technique(env: ToolEnv, args: SuggestArgs) -> Output:
-    """Map a modeling request (English or Italian) to catalogue techniques and the tools to use.
+    """Techniques and tools that fit a modeling request (English or Italian).
 
-    Ranked by the request's keywords (the catalogue's analysis table: heart/cuore, DNA/elica,
+    The request in the user's words: 'a heart with four chambers', 'doppia elica di DNA',
+    'voronoi foam'. Ranked by the request's keywords (the catalogue's analysis table: heart/cuore, DNA/elica,
     voronoi/schiuma, coronary tree/albero coronarico, ...), each with the keywords that
     matched, the tools (available now or planned), a ready example call and the technique's
     resource page. When nothing matches, returns the catalogue's opening questions to ask.

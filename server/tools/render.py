@@ -3,53 +3,20 @@
 from __future__ import annotations
 
 import io
-from typing import Literal
 
 from PIL import Image
-from pydantic import BaseModel, Field
+
+from blender_bridge.contracts.render import (
+    SHEET,
+    RenderPreviewArgs,
+    RenderResult,
+    RenderViewsArgs,
+)
 
 from ..images import compose_sheet, fit, png_path_in
-from ..models import CyclesSamples, ObjectName, PngSavePath, RenderEngine
 from .base import Output, ToolEnv, tool
 
 GROUP = "render"
-
-SHEET = ["front", "side", "top", "three_quarter"]
-
-
-class RenderPreviewArgs(BaseModel):
-    objects: list[ObjectName] | None = Field(
-        None, description="Objects to show (default: all geometry)."
-    )
-    view: Literal["three_quarter", "front", "side", "top", "sheet"] = Field(
-        "three_quarter",
-        description="One view, or 'sheet' for a 2x2 of front, side, top, three-quarter.",
-    )
-    size: int = Field(512, ge=64, le=1024, description="Output image width and height (px).")
-    engine: RenderEngine = "workbench"
-    samples: CyclesSamples = 16
-    save_path: PngSavePath = None
-
-
-class Camera(BaseModel):
-    view: str
-    location: list[float]
-    target: list[float]
-    up: list[float]
-    type: str
-    ortho_scale: float | None = None
-    fov_deg: float | None = None
-
-
-class RenderResult(BaseModel):
-    views: list[str]
-    cameras: list[Camera]
-    width: int
-    height: int
-    engine: str
-    objects: list[str]
-    image_bytes: int
-    saved_path: str | None = None
 
 
 @tool(
@@ -61,28 +28,27 @@ class RenderResult(BaseModel):
     timeout=300.0,
 )
 def render_preview(env: ToolEnv, args: RenderPreviewArgs) -> Output:
-    """Render the scene (or some objects) with an automatically framed camera and neutral light.
+    """Render objects (default: all) to a PNG from an auto-framed camera.
 
-    Returns the PNG as image content (kept well under MCP's 1 MB message limit) plus the
-    cameras used. Workbench by default; Cycles on request. The scene is not modified.
-    Progress notifications per view and, with Cycles, per sample; cancelling the call stops the
-    render within about a second.
+    Views: three_quarter, front, side, top, or 'sheet' (a 2x2 of all four). Returns the PNG as
+    image content (kept well under MCP's 1 MB message limit) plus the cameras used and the
+    first 100 objects shown (`count`: all of them). Workbench (~0.2 s) by default; Cycles CPU
+    on request. The scene is not modified. Progress notifications per view and, with Cycles,
+    per sample; cancelling the call stops the render within about a second.
     """
     views = SHEET if args.view == "sheet" else [args.view]
     per_view = args.size // 2 if args.view == "sheet" else args.size
     save = None
     if args.save_path is not None:
         save = png_path_in(env.settings.out_dir, args.save_path)
-    res, att = env.call(
-        "render_views",
-        {
-            "objects": args.objects,
-            "views": views,
-            "size": max(per_view, 64),
-            "engine": args.engine,
-            "samples": args.samples,
-        },
+    call = RenderViewsArgs(
+        objects=args.objects,
+        views=views,
+        size=max(per_view, 64),
+        engine=args.engine,
+        samples=args.samples,
     )
+    res, att = env.call("render_views", call)
     pngs = [att[f"view_{v}"] for v in views]
     png = compose_sheet(pngs, views, per_view) if len(views) > 1 else pngs[0]
     png = fit(png)
@@ -97,11 +63,12 @@ def render_preview(env: ToolEnv, args: RenderPreviewArgs) -> Output:
         height=h,
         engine=args.engine,
         objects=res["objects"],
+        count=res.get("count", len(res["objects"])),
         image_bytes=len(png),
         saved_path=str(save) if save else None,
     )
     return Output(
         out,
-        f"{args.view} preview of {len(out.objects)} object(s), {w}x{h} px ({args.engine})",
+        f"{args.view} preview of {out.count} object(s), {w}x{h} px ({args.engine})",
         [png],
     )

@@ -5,39 +5,13 @@ from __future__ import annotations
 import io
 
 from PIL import Image
-from pydantic import BaseModel, Field
+
+from blender_bridge.contracts.render import ViewportScreenshotArgs, ViewportScreenshotResult
 
 from ..images import fit, png_path_in, to_png
 from .base import Output, ToolEnv, tool
 
 GROUP = "render"
-
-
-class ViewportScreenshotArgs(BaseModel):
-    view_only: bool = Field(
-        True,
-        description="Crop to the view region: drops the editor's header bar (toolbar and "
-        "sidebar stay where they overlap the view, as they do by default).",
-    )
-    max_size: int = Field(
-        1024, ge=64, le=4096, description="Longest side of the returned image (px)."
-    )
-    save_path: str | None = Field(
-        None, description="Also write the PNG here, relative to the output directory."
-    )
-
-
-class ViewportScreenshotResult(BaseModel):
-    width: int = Field(description="returned image width (px)")
-    height: int = Field(description="returned image height (px)")
-    captured_width: int = Field(description="the viewport area's size on screen (px)")
-    captured_height: int
-    perspective: str = Field(description="PERSP, ORTHO or CAMERA (looking through the camera)")
-    shading: str = Field(description="WIREFRAME, SOLID, MATERIAL or RENDERED")
-    view_location: list[float] = Field(description="the point the view orbits around (m)")
-    view_distance: float = Field(description="distance from the eye to view_location (m)")
-    image_bytes: int
-    saved_path: str | None = None
 
 
 @tool(
@@ -47,14 +21,16 @@ class ViewportScreenshotResult(BaseModel):
     read_only=True,
     idempotent=True,
     timeout=60.0,
+    gui_only=True,
 )
 def viewport_screenshot(env: ToolEnv, args: ViewportScreenshotArgs) -> Output:
-    """Screenshot the 3D Viewport of the interactive Blender this server is attached to.
+    """Screenshot the 3D Viewport of an attached interactive Blender.
 
     Shows the scene exactly as the user sees it (their view angle, shading, selection,
-    overlays). Only works with the Blender Procedural extension running in Blender's
-    interface; the embedded headless Blender has no viewport and answers 'unsupported':
-    use render_preview there.
+    overlays). view_only crops to the view region: it drops the editor's header bar (toolbar
+    and sidebar stay where they overlap the view, as they do by default). Only works with the
+    Blender Procedural extension running in Blender's interface; the embedded headless
+    Blender has no viewport and answers 'unsupported': use render_preview there.
     """
     save = None
     if args.save_path is not None:

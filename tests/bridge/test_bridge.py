@@ -148,6 +148,26 @@ def test_export_stays_inside_the_output_directory(clean, out_dir) -> None:
         clean.call("export_scene", {"format": "glb", "path": "link/x.glb"})
 
 
+@pytest.mark.parametrize(
+    ("args", "etype", "field"),
+    [
+        ({"format": "blend", "objects": ["E"]}, "invalid_input", "objects"),
+        ({"format": "stl", "path": "x.glb"}, "invalid_input", "path"),
+        ({"format": "glb", "path": "a\x00b.glb"}, "invalid_input", "path"),
+        ({"format": "fbx"}, "invalid_input", "format"),
+        ({"format": "glb", "frmat": "obj"}, "invalid_input", "frmat"),
+        ({"format": "glb", "objects": ["E", "Nope"]}, "not_found", "objects[1]"),
+    ],
+)
+def test_export_arguments_are_refused_naming_the_field(clean, out_dir, args, etype, field) -> None:
+    clean.call("build_vessel", {"spine": HELIX, "name": "E"})
+    with pytest.raises(BridgeError) as exc:
+        clean.call("export_scene", args)
+    assert (exc.value.etype, exc.value.field) == (etype, field)
+    res, _ = clean.call("export_scene", {"format": "stl", "path": "noext"})
+    assert res["relative_path"] == "noext.stl" and res["objects"] == ["E"] and res["count"] == 1
+
+
 def _port_token(bridge) -> tuple[int, str]:
     return bridge.process.port, bridge.process.token
 

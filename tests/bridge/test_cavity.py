@@ -298,3 +298,34 @@ def test_tools_over_mcp_have_schemas_and_report_errors(clean) -> None:
     assert not carved.is_error and carved.structured_content["cavity"]["verdict"] == "carved"
     assert "carved" in carved.content[0].text
     assert not cut.is_error and cut.content[1].type == "image"
+
+
+@pytest.mark.parametrize(
+    ("op", "args", "typo"),
+    [
+        ("add_ellipsoid", {"semi_axes": [1, 1, 1], "subdivision": 2}, "subdivision"),
+        ("add_cavity", {"target": "S", "center": [0, 0, 0], "semi_axes": SEMI, "solvr": "EXACT"},
+         "solvr"),
+        ("assign_cavity_material", {"target": "S", "colour": [1, 0, 0]}, "colour"),
+        ("cutaway_preview", {"objects": ["S"], "axes": "x"}, "axes"),
+    ],
+)  # fmt: skip
+def test_a_direct_call_with_an_unknown_key_is_refused_naming_it(clean, op, args, typo) -> None:
+    # No MCP server in between: the bridge's dispatch validates with the same contract.
+    sphere(clean, sub=2)
+    before = scene_state(clean)
+    with pytest.raises(BridgeError) as exc:
+        clean.call(op, args)
+    assert (exc.value.etype, exc.value.field) == ("invalid_input", typo), exc.value.message
+    assert "unknown field" in exc.value.message
+    assert scene_state(clean) == before
+
+
+def test_a_direct_call_reads_the_validated_arguments_and_records_them_all(clean) -> None:
+    res, _ = clean.call("add_ellipsoid", {"semi_axes": [0.5, 0.4, 0.3], "name": "E"})
+    assert res["stats"]["vertices"] == 642  # the contract's default subdivisions (3)
+    recipe = clean.call("object_info", {"name": "E"})[0]["recipe"]
+    assert recipe["args"] == {
+        "center": [0.0, 0.0, 0.0], "semi_axes": [0.5, 0.4, 0.3], "rotation_deg": None,
+        "subdivisions": 3, "material": None, "color": None, "smooth": True, "name": "E",
+    }  # fmt: skip

@@ -3,6 +3,7 @@ captured, `result` returned (JSON or repr), a failing snippet leaves nothing it 
 
 from __future__ import annotations
 
+import json
 from collections.abc import Iterator
 from pathlib import Path
 
@@ -165,7 +166,7 @@ def test_the_tool_exists_only_when_enabled_and_scene_info_says_so(
             tools = {t.name: t for t in (await c.list_tools()).tools}
             tool = tools["execute_blender_code"]
             assert tool.annotations.destructive_hint is True
-            assert tool.annotations.read_only_hint is False
+            assert not tool.annotations.read_only_hint  # false: omitted by the lean listing
             info = await c.call_tool("scene_info", {})
             assert info.structured_content["code_execution"] is True
             r = await c.call_tool(
@@ -179,3 +180,65 @@ def test_the_tool_exists_only_when_enabled_and_scene_info_says_so(
             assert bad.structured_content["error"]["field"] == "code"
 
     anyio.run(flow)
+
+
+# --- results that grow with the scene stay small -----------------------------------------------
+
+MANY = 250
+
+
+def _result_bytes(res) -> int:
+    text = sum(len(c.text.encode()) for c in res.content if c.type == "text")
+    return text + len(json.dumps(res.structured_content).encode())
+
+
+def test_a_scene_of_many_objects_gives_small_results_and_the_full_list_on_request(
+    code_clean, tmp_path
+) -> None:
+    from mcp import Client
+
+    made = run(
+        code_clean,
+        "import bpy\n"
+        f"for i in range({MANY}):\n"
+        "    ob = bpy.data.objects.new(f'Empty_with_a_rather_long_name_{i:04d}', None)\n"
+        "    bpy.context.scene.collection.objects.link(ob)\n"
+        "print('x' * 100_000)\n",
+    )
+    assert made["created_count"] == MANY and len(made["created"]) == 50
+    assert len(made["stdout"]) <= 6_100 and made["stdout"].endswith("x\n")
+    out_dir = code_clean.settings.out_dir
+
+    async def flow() -> None:
+        async with Client(server_for(code_clean, out_dir, allow_code=True)) as c:
+            r = await c.call_tool("scene_info", {})
+            assert not r.is_error, r.content
+            info = r.structured_content
+            assert info["count"] == MANY and info["truncated"] is True
+            assert len(info["objects"]) == 100 and info["full_path"] is None
+            assert _result_bytes(r) < 20_000 and "full_to" in r.content[0].text
+            r = await c.call_tool("scene_info", {"full_to": "listing/scene.json"})
+            assert not r.is_error, r.content
+            path = Path(r.structured_content["full_path"])
+            assert path == (out_dir / "listing" / "scene.json").resolve()
+            every = json.loads(path.read_text())
+            assert every["count"] == MANY and len(every["objects"]) == MANY
+            listed = [o["name"] for o in r.structured_content["objects"]]
+            assert [o["name"] for o in every["objects"][:100]] == listed
+            for bad in ("../out.json", "/tmp/abs.json", "listing/scene.txt", "a\x00.json"):
+                r = await c.call_tool("scene_info", {"full_to": bad})
+                assert r.is_error and r.structured_content["error"]["field"] == "full_to", bad
+            r = await c.call_tool("export_scene", {"format": "glb", "path": "many.glb"})
+            assert not r.is_error, r.content
+            assert r.structured_content["count"] == MANY
+            assert len(r.structured_content["objects"]) == 100 and _result_bytes(r) < 20_000
+            names = [o["name"] for o in every["objects"]]
+            r = await c.call_tool("delete_objects", {"names": names})
+            assert not r.is_error, r.content
+            assert r.structured_content["count"] == MANY
+            assert r.structured_content["deleted"] == names[:100] and _result_bytes(r) < 20_000
+            r = await c.call_tool("execute_blender_code", {"code": "result = 'y' * 9000"})
+            assert r.is_error and r.structured_content["error"]["type"] == "limit_exceeded"
+
+    anyio.run(flow)
+    assert code_clean.call("scene_info")[0]["count"] == 0

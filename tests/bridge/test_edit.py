@@ -3,6 +3,7 @@ arguments, in place (name, transform, materials kept), atomically (a bad change 
 
 from __future__ import annotations
 
+import json
 import math
 
 import numpy as np
@@ -11,6 +12,7 @@ import pytest
 from server.bridge_client import BridgeError
 from tests.bridge import test_code
 from tests.bridge.test_code import run
+from tests.mcp_helpers import call_tools
 
 # The code-enabled bridge (to set transforms and materials), shared with test_code.
 code_bridge = test_code.code_bridge
@@ -233,3 +235,56 @@ def test_rebuilding_a_builder_with_its_own_materials_keeps_the_objects_slots(cod
     assert res["after"]["stats"]["vertices"] < res["before"]["stats"]["vertices"]
     assert [o["name"] for o in code_clean.call("scene_info")[0]["objects"]] == ["Heart"]
     assert run(code_clean, count)["result"] == before_blocks
+
+
+def _result_bytes(res) -> int:
+    """What a tool result costs the agent: its text plus its structured content, as JSON."""
+    text = sum(len(c.text.encode()) for c in res.content if c.type == "text")
+    return text + len(json.dumps(res.structured_content).encode())
+
+
+def test_a_20000_point_vessel_has_a_small_recipe_and_an_edit_reruns_it_exactly(clean) -> None:
+    """The recipe keeps the 20,000-point spine as a file reference: object_info stays small
+    (it was ~600 kB), and edit_object re-runs the recorded call exactly from that file."""
+    t = np.linspace(0, 40 * math.pi, 20_000)
+    spine = np.stack([np.cos(t), np.sin(t), 0.01 * t], axis=1).tolist()
+    built, info = call_tools(
+        clean,
+        [
+            ("build_vessel", {"spine": spine, "radius": 0.05, "name": "Long"}),
+            ("object_info", {"name": "Long"}),
+        ],
+    )
+    assert not built.is_error, built.content
+    assert not info.is_error, info.content
+    assert _result_bytes(info) < 20_000
+    ref = info.structured_content["recipe"]["args"]["spine"]
+    assert ref["shape"] == [20_000, 3] and ref["file"].startswith("arrays/")
+    before = clean.call("mesh_arrays", {"name": "Long"})[1]
+
+    (smooth,) = call_tools(clean, [("edit_object", {"name": "Long", "changes": {"smooth": False}})])
+    assert not smooth.is_error, smooth.content
+    assert _result_bytes(smooth) < 20_000
+    recorded = smooth.structured_content["recipe"]["args"]
+    assert recorded["spine"] == ref and recorded["smooth"] is False
+    # Nothing but the shading changed: the same vertex positions and faces, bit for bit.
+    after = clean.call("mesh_arrays", {"name": "Long"})[1]
+    assert after["vertices"].shape == (20_000 * 16, 3)
+    assert np.array_equal(after["vertices"], before["vertices"])
+    assert np.array_equal(after["corner_verts"], before["corner_verts"])
+
+    # A changed array travels as an attachment and is recorded, and echoed, by reference.
+    longer = np.stack([np.cos(t[:2000]), np.sin(t[:2000]), 0.02 * t[:2000]], axis=1).tolist()
+    thin, again = call_tools(
+        clean,
+        [
+            ("edit_object", {"name": "Long", "changes": {"spine": longer}}),
+            ("object_info", {"name": "Long"}),
+        ],
+    )
+    assert not thin.is_error, thin.content
+    assert _result_bytes(thin) < 20_000
+    changed = thin.structured_content["changes"]["spine"]
+    assert changed["shape"] == [2000, 3] and changed["file"].startswith("arrays/")
+    assert thin.structured_content["previous"]["spine"] == ref
+    assert again.structured_content["recipe"]["args"]["spine"] == changed

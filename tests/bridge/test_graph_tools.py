@@ -333,6 +333,24 @@ def test_sweep_graph_of_an_mst_by_edges_and_of_a_cyclic_graph_uniformly(clean) -
     assert s["parts"] <= res["sweep"]["components"]
 
 
+def test_a_graph_from_a_point_list_is_rebuilt_from_its_recipe(clean) -> None:
+    """The recipe holds the validated arguments, the cloud kept by reference (file, shape,
+    digest); edit_object re-runs it with one argument changed."""
+    pts = np.random.default_rng(4).random((300, 3))
+    res, _ = clean.call(
+        "connect_points", {"points": pts.tolist(), "mode": "plexus", "d_max": 0.1, "name": "P"}
+    )
+    recipe = clean.call("object_info", {"name": "P"})[0]["recipe"]
+    args = recipe["args"]
+    assert args["points"]["shape"] == [300, 3] and args["neighbor_rule"] == "both"
+    edited, _ = clean.call(
+        "edit_object", {"name": "P", "args": {**args, "d_max": 0.15}, "changed": ["d_max"]}
+    )
+    d = squareform(pdist(pts))
+    assert edited["after"]["stats"]["edges"] == int(np.triu(d < 0.15, 1).sum())
+    assert res["stats"]["edges"] == int(np.triu(d < 0.1, 1).sum())
+
+
 # ----------------------------------------------------------------------------- bad input
 
 

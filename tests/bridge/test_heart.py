@@ -157,3 +157,13 @@ def test_demo_calls_run_over_mcp(clean) -> None:
     cut = dict(results)["cutaway_preview"]
     assert cut.content[1].type == "image" and cut.structured_content["image_bytes"] < 600_000
     assert (clean.settings.out_dir / "heart_cutaway.png").exists()
+
+
+def test_a_direct_call_with_an_unknown_key_is_refused_naming_it(clean) -> None:
+    # No MCP server in between: the bridge's dispatch validates with the same contract.
+    clean.call("add_ellipsoid", {"semi_axes": [0.1, 0.1, 0.1], "name": "Keep"})
+    before = scene_state(clean)
+    with pytest.raises(BridgeError) as exc:
+        clean.call("build_heart", {"subdivision_levels": 0, "lv_centre": [0, 0, 0.05]})
+    assert (exc.value.etype, exc.value.field) == ("invalid_input", "lv_centre")
+    assert scene_state(clean) == before

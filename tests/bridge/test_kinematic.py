@@ -431,9 +431,9 @@ WAYS = {"mode": "waypoints", "waypoints": [{"distance": 0.1, "direction": [1, 0,
         ("grow_path", {"direction": [0, 0, 0]}, "invalid_input", "direction"),
         (
             "grow_path",
-            {"alpha_table_deg": [1.0, 2.0], "steps": 3},
+            {"alpha_deg": [1.0, 2.0], "steps": 3},
             "invalid_input",
-            "alpha_table_deg",
+            "alpha_deg",
         ),
         ("grow_path", {**TROPISM, "W": 1.5}, "invalid_input", "W"),
         ("grow_path", {**TROPISM, "W": "nan"}, "invalid_input", "W"),
@@ -441,13 +441,13 @@ WAYS = {"mode": "waypoints", "waypoints": [{"distance": 0.1, "direction": [1, 0,
             "grow_path",
             {**TROPISM, "influences": [{"type": "wind"}]},
             "invalid_input",
-            "influences[0].type",
+            "influences.0.type",
         ),
         (
             "grow_path",
             {**TROPISM, "influences": [{"type": "noise", "frequency": -1}]},
             "invalid_input",
-            "influences[0].frequency",
+            "influences.0.frequency",
         ),
         ("grow_path", {"mode": "waypoints", "waypoints": []}, "invalid_input", "waypoints"),
         ("grow_path", {**WAYS, "fillet_steps": 0}, "invalid_input", "fillet_steps"),
@@ -458,13 +458,13 @@ WAYS = {"mode": "waypoints", "waypoints": [{"distance": 0.1, "direction": [1, 0,
                 "waypoints": [{"distance": 1, "direction": [1, 0, 0], "fillet_steps": 0}],
             },
             "invalid_input",
-            "waypoints[0].fillet_steps",
+            "waypoints.0.fillet_steps",
         ),
         (
             "grow_path",
             {"mode": "waypoints", "waypoints": [{"distance": -1, "direction": [1, 0, 0]}]},
             "invalid_input",
-            "waypoints[0].distance",
+            "waypoints.0.distance",
         ),
         (
             "grow_path",
@@ -484,7 +484,7 @@ WAYS = {"mode": "waypoints", "waypoints": [{"distance": 0.1, "direction": [1, 0,
             "build_shell",
             {"profiles": [{"z_norm": 0, "rx": 1, "ry": 1}, {"z_norm": 1, "rx": -1, "ry": 1}]},
             "invalid_input",
-            "profiles[1].rx",
+            "profiles.1.rx",
         ),
         ("build_shell", {"unit": 0}, "invalid_input", "unit"),
         ("build_helix", {"steps": 1}, "invalid_input", "steps"),
@@ -514,3 +514,46 @@ def test_bad_input_is_refused_naming_the_field_and_the_scene_is_unchanged(
     after, _ = clean.call("scene_info")
     assert after["objects"] == before["objects"]
     assert clean.call("memory_stats")[0]["datablocks"] == memory
+
+
+# -- the contract, for a direct client (no MCP server) -------------------------------------------
+
+
+@pytest.mark.parametrize(
+    ("args", "field", "words"),
+    [
+        ({**TROPISM, "influences": [{"type": "noise", "frequncy": 5}]}, "influences.0.frequncy", "unknown"),
+        ({**WAYS, "waypoints": [{"distance": 0.1, "direction": [1, 0, 0], "fillets": 2}]}, "waypoints.0.fillets", "unknown"),
+        ({**TROPISM, "influences": [{"type": "gravity", "position": [0, 0, 1]}]}, "influences.0", "position"),
+        ({**TROPISM, "influences": [{"type": "light"}]}, "influences.0", "position"),
+        ({"stepz": 10}, "stepz", "unknown"),
+    ],
+)  # fmt: skip
+def test_a_direct_call_with_an_unknown_or_foreign_nested_key_is_refused_naming_it(
+    clean, args, field, words
+) -> None:
+    before = clean.call("scene_info")[0]["objects"]
+    with pytest.raises(BridgeError) as exc:
+        clean.call("grow_path", args)
+    assert (exc.value.etype, exc.value.field) == ("invalid_input", field), exc.value.message
+    assert words in exc.value.message
+    assert clean.call("scene_info")[0]["objects"] == before
+
+
+def test_a_string_false_for_a_bool_is_false_not_silently_true(clean) -> None:
+    res, _ = clean.call(
+        "grow_path", {"steps": 10, "sweep_radius": 0.01, "segments": 8, "caps": "false"}
+    )
+    assert res["tube"]["stats"]["boundary_edges"] == 2 * 8  # open ends: not capped
+    res, _ = clean.call("build_helix", {"steps": 10, "sweep": "false", "name": "Curves"})
+    assert res["objects"][0]["materials"] == ["Helix_Rungs"]  # rungs only, no strand tubes
+    with pytest.raises(BridgeError) as exc:
+        clean.call("build_shell", {"cap_apex": "maybe"})
+    assert (exc.value.etype, exc.value.field) == ("invalid_input", "cap_apex")
+
+
+def test_the_recipe_holds_the_complete_validated_arguments(clean) -> None:
+    clean.call("grow_path", {"beta_deg": 5, "steps": 20, "name": "R"})
+    args = clean.call("object_info", {"name": "R"})[0]["recipe"]["args"]
+    assert args["mode"] == "propagate" and args["beta_deg"] == 5 and args["step_length"] == 0.01
+    assert args["caps"] is True and args["influences"] == []

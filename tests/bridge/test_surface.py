@@ -139,3 +139,25 @@ def test_growth_refusals_name_the_field_and_change_nothing(clean, args, field) -
         clean.call("differential_growth", args)
     assert exc.value.field == field, exc.value.message
     assert clean.call("scene_info")[0]["objects"] == before
+
+
+@pytest.mark.parametrize(
+    ("op", "args", "typo"),
+    [
+        ("subdivide", {"target": "T", "level": 2}, "level"),
+        ("shade_smooth", {"target": "T", "smoth": False}, "smoth"),
+        ("differential_growth", {**DISC, "iteration": 3}, "iteration"),
+    ],
+)
+def test_a_direct_call_with_an_unknown_key_is_refused_naming_it(clean, op, args, typo) -> None:
+    # No MCP server in between: the bridge's dispatch validates with the same contract.
+    clean.call(*ELLIPSOID)
+    before = clean.call("object_info", {"name": "T"})[0]
+    objects = clean.call("scene_info")[0]["objects"]
+    with pytest.raises(BridgeError) as exc:
+        clean.call(op, args)
+    assert (exc.value.etype, exc.value.field) == ("invalid_input", typo), exc.value.message
+    assert clean.call("scene_info")[0]["objects"] == objects
+    after = clean.call("object_info", {"name": "T"})[0]
+    before.pop("elapsed_ms", None), after.pop("elapsed_ms", None)
+    assert after == before

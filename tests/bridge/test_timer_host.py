@@ -87,7 +87,7 @@ def test_frames_in_pieces_or_back_to_back_are_each_answered_in_order(seen) -> No
 
 def test_build_vessel_through_the_timer_host_and_its_errors_as_values(seen) -> None:
     assert seen["first"] == {"name": "First", "watertight": True}
-    assert seen["bad_build"] == ["invalid_input", "radius[0]"]
+    assert seen["bad_build"] == ["invalid_input", "radius"]
 
 
 def test_a_reply_far_larger_than_the_socket_buffers_arrives_whole(seen) -> None:

@@ -30,13 +30,21 @@ def test_mcp_tool_reports_the_refusal_as_an_error_result(bridge, out_dir: Path) 
     from server.app import create_server
     from server.config import Settings
 
-    server = create_server(
+    # The server's own headless Blender has no viewport: the tool is not even listed.
+    owned = create_server(
         Settings(out_dir=out_dir, bridge_host=None, bridge_port=None, bridge_token=None),
+        bridge=bridge,
+    )
+    # Attached to a bridge (which may be a GUI Blender), it is listed; a headless one refuses.
+    attached = create_server(
+        Settings(out_dir=out_dir, bridge_host="127.0.0.1", bridge_port=1, bridge_token="x"),
         bridge=bridge,
     )
 
     async def flow() -> None:
-        async with Client(server) as c:
+        async with Client(owned) as c:
+            assert "viewport_screenshot" not in {t.name for t in (await c.list_tools()).tools}
+        async with Client(attached) as c:
             tools = {t.name: t for t in (await c.list_tools()).tools}
             spec = tools["viewport_screenshot"]
             assert spec.annotations.read_only_hint is True and spec.output_schema

@@ -55,7 +55,7 @@ def test_a_json_list_becomes_a_float64_array() -> None:
         ({"points": [[0, 0, 0], [1, 0, 0]], "radii": [1, -1]}, "radii[1]", "> 0"),
         ({"points": [[0, 0, 0], [1, 0, 0]], "extra": 1}, "extra", "unknown field"),
         ({"points": "a.txt"}, "points", ".npy"),
-        ({"points": "a\x00b.npy"}, "points", "control"),
+        ({"points": "a\x00b.npy"}, "points", "NUL"),
     ],
 )
 def test_bad_arrays_are_refused_naming_the_field(data, field, words) -> None:

@@ -43,9 +43,8 @@ def test_tools_are_listed_with_typed_schemas(bridge) -> None:
     grow = tools["grow_path"].input_schema
     props = grow["properties"]
     assert props["W"]["minimum"] == 0 and props["W"]["maximum"] == 1
-    modes = next(a["enum"] for a in props["mode"]["anyOf"] if "enum" in a)
-    assert set(modes) == {"propagate", "tropism", "waypoints"}
-    # Influences are a nested, discriminated list of small objects.
+    assert set(props["mode"]["enum"]) == {"propagate", "tropism", "waypoints"}
+    # Influences are a nested list of small objects, their type one of five.
     text = json.dumps(grow)
     for kind in ("gravity", "light", "attractor", "repulsion", "noise"):
         assert f'"{kind}"' in text
@@ -120,7 +119,7 @@ def test_a_scene_of_kinematic_calls_through_mcp(clean) -> None:
         ),
         ("grow_path", {"mode": "propagate", "influences": [{"type": "gravity"}]}, "influences"),
         ("grow_path", {"mode": "tropism", "influences": [{"type": "wind"}]}, "influences.0"),
-        ("grow_path", {"alpha_table_deg": [1, 2, 3], "steps": 4}, "alpha_table_deg"),
+        ("grow_path", {"alpha_deg": [1, 2, 3], "steps": 4}, "alpha_deg"),
         ("build_shell", {"segments": -3}, "segments"),
         (
             "build_shell",
@@ -176,3 +175,14 @@ def test_demo_calls_build_the_kinematic_scene(clean) -> None:
     assert all(m["stats"]["watertight"] for m in meshes)
     names = {o["name"] for o in clean.call("scene_info")[0]["objects"]}
     assert {"Coronary_LAD", "Coronary_LAD_path", "DNA", "Pipe", "Pipe_Tube"} <= names
+
+
+def test_a_per_step_table_beyond_the_old_json_cap_travels_as_an_attachment(clean) -> None:
+    # 30,000 angles (the 1 MiB JSON header once capped tables at 20,000): sent as binary.
+    n = 30_000
+    (res,) = run(clean, [("grow_path", {"steps": n, "beta_deg": [0.01] * n, "name": "Long"})])
+    assert not res.is_error, res.content[0].text
+    assert res.structured_content["path"]["stats"]["points"] == n + 1
+    recipe = clean.call("object_info", {"name": "Long"})[0]["recipe"]["args"]
+    table = recipe["beta_deg"]  # kept once under the output directory, by reference
+    assert table["shape"] == [n] and table["file"].startswith("arrays/")

@@ -18,7 +18,7 @@ from mcp import Client
 from server.app import create_server
 from server.bridge import Bridge
 from server.config import Settings
-from server.schema import LISTING_BUDGET, RESERVED_FOR_LATER, TOOL_BUDGET
+from server.schema import LISTING_BUDGET, TOOL_BUDGET
 
 
 def compact(value: Any) -> int:
@@ -42,9 +42,12 @@ def tools() -> list[dict[str, Any]]:
     return listing()
 
 
-def test_the_whole_listing_fits_its_budget_with_room_for_the_planned_tools(tools) -> None:
+def test_the_whole_listing_fits_its_budget(tools) -> None:
+    # Every tool a later change adds counts here too: the budget is the catalogue's, not 28
+    # tools'. execute_blender_code (off by default) and viewport_screenshot (listed only when
+    # attached to a bridge) are not in the default listing.
     total = compact({"tools": tools})
-    assert total <= LISTING_BUDGET - RESERVED_FOR_LATER, (total, len(tools))
+    assert total <= LISTING_BUDGET, (total, len(tools))
 
 
 def test_no_tool_is_over_its_budget(tools) -> None:
@@ -66,7 +69,10 @@ def test_every_argument_keeps_its_type_and_numbers_say_their_limits(tools) -> No
     for t in tools:
         schema = t["inputSchema"]
         assert schema.get("additionalProperties") is False, t["name"]
+        defs = schema.get("$defs", {})
         for name, prop in _properties(schema):
+            if "$ref" in prop:
+                prop = {**defs[prop["$ref"].rsplit("/", 1)[-1]], **prop}
             typed = any(k in prop for k in ("type", "enum", "const", "anyOf", "oneOf"))
             assert typed, (t["name"], name, prop)
             assert "title" not in prop and "prefixItems" not in prop, (t["name"], name)
@@ -75,10 +81,14 @@ def test_every_argument_keeps_its_type_and_numbers_say_their_limits(tools) -> No
                 assert bounded & set(prop) or "description" in prop, (t["name"], name, prop)
 
 
-def test_structured_output_stays_declared(tools) -> None:
+def test_structured_output_stays_declared_with_its_fields_in_the_manual(tools) -> None:
     for t in tools:
-        out = t.get("outputSchema")
-        assert out and out["type"] == "object" and out["properties"], t["name"]
+        assert t.get("outputSchema", {}).get("type") == "object", t["name"]
+    from server.tool_docs import tool_page
+    from server.tools.base import TOOLS
+
+    page = tool_page(TOOLS["build_vessel"])
+    assert '"watertight"' in page and "manifold and closed" in page  # MeshStats, described
 
 
 def test_tool_groups_list_only_their_tools() -> None:

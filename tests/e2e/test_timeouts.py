@@ -16,10 +16,12 @@ def test_timeout_s_is_in_every_schema_and_a_passed_limit_is_a_clear_error(clean)
     async def go() -> None:
         srv = create_server(Settings(out_dir=clean.settings.out_dir), bridge=clean)
         async with Client(srv) as c:
+            # What timeout_s means is said once, in the server's instructions.
+            assert "timeout_s" in (c.instructions or "")
             tools = (await c.list_tools()).tools
             for t in tools:
                 prop = t.input_schema["properties"]["timeout_s"]
-                assert "Time limit" in prop["description"], t.name
+                assert prop["type"] == "number" and prop["maximum"] == 3600, t.name
             r = await c.call_tool("build_vessel", {"spine": [[0, 0, 0], [0, 0, 1]], "name": "Kept"})
             assert not r.is_error
             r = await c.call_tool(

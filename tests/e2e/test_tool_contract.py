@@ -39,8 +39,17 @@ def test_every_tool_has_schemas_annotations_and_a_description(tmp_path: Path) ->
     for t in tools:
         assert t.description and t.output_schema and t.annotations is not None, t.name
         assert "ctx" not in t.input_schema.get("properties", {}), t.name
+        defs = t.input_schema.get("$defs", {})
         for fname, prop in t.input_schema.get("properties", {}).items():
-            assert "description" in prop or "$ref" in prop or "anyOf" in prop, (t.name, fname)
+            # The listing is lean: a field describes itself only where its name, type and
+            # limits do not; a number always says its unit (description or a _deg/_s name),
+            # unless it is a fraction in [0, 1].
+            if "$ref" in prop:
+                prop = {**defs[prop["$ref"].rsplit("/", 1)[-1]], **prop}
+            assert any(k in prop for k in ("type", "enum", "anyOf")), (t.name, fname)
+            if prop.get("type") == "number" and not fname.endswith(("_deg", "_s")):
+                fraction = prop.get("minimum") == 0 and prop.get("maximum") == 1
+                assert "description" in prop or fraction, (t.name, fname)
 
 
 def test_preview_save_paths_outside_the_output_directory_are_refused(tmp_path: Path) -> None:
