@@ -58,6 +58,9 @@ class ToolEnv:
     settings: Settings
     ctx: Context | None = None
     timeout: float | None = None
+    #: The tool is read-only and idempotent: a call that meets a crashed bridge is sent once
+    #: more to the restarted one (the scene was restored from the journal) instead of failing.
+    retry: bool = False
     _step: tuple[float, float | None] | None = None
     _sent: float = -1.0
 
@@ -79,7 +82,7 @@ class ToolEnv:
         return self.bridge.call(
             op, args, attachments, timeout=self.timeout,
             on_progress=self._bridge_progress if live else None,
-            cancelled=self.cancelled if live else None,
+            cancelled=self.cancelled if live else None, retry=self.retry,
         )  # fmt: skip
 
     def progress(self, done: float, total: float | None = None, message: str | None = None) -> None:
@@ -291,6 +294,7 @@ def make_function(spec: ToolSpec, bridge: Bridge, settings: Settings) -> Callabl
             settings=settings,
             ctx=ctx,
             timeout=min(asked_timeout or spec.timeout, settings.call_timeout),
+            retry=bool(spec.annotations.read_only_hint and spec.annotations.idempotent_hint),
         )
         try:
             out = await anyio.to_thread.run_sync(spec.handler, env, args)

@@ -108,6 +108,19 @@ def test_without_retry_the_call_after_a_kill_reports_the_restart(own_bridge) -> 
     assert own_bridge.call("scene_info")[0]["count"] == 0 and _pid(own_bridge) != pid
 
 
+def test_over_mcp_read_only_tools_are_retried_and_building_ones_are_not(own_bridge) -> None:
+    own_bridge.call("build_vessel", {"spine": SPINE, "name": "Kept"})
+    _kill_and_reap(own_bridge)
+    (info,) = call_tools(own_bridge, [("scene_info", {})])  # read-only, idempotent: retried
+    assert not info.is_error and [o["name"] for o in info.structured_content["objects"]] == ["Kept"]
+    _kill_and_reap(own_bridge)
+    (built,) = call_tools(own_bridge, [("build_vessel", {"spine": SPINE, "name": "Again"})])
+    err = built.structured_content["error"]  # a change is never re-sent on its own
+    assert (
+        built.is_error and err["type"] == protocol.BRIDGE_CRASHED and "restarted" in err["message"]
+    )
+
+
 def _suicide_once(marker: Path) -> str:
     """A snippet that kills its bridge the first time it runs (marker absent), then works."""
     return (
