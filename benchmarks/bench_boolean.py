@@ -1,6 +1,6 @@
 """Boolean cavity time per solver, modifier_apply vs evaluated-depsgraph bake, in one process.
 
-Case (as FACTS.md): a UV sphere of 20,480 faces (160 segments x 128 rings, radius 1) minus an
+Case (as docs/facts.md): a UV sphere of 20,480 faces (160 segments x 128 rings, radius 1) minus an
 icosphere (Blender subdivisions 3, radius 0.5, centred: an enclosed cavity). For each solver
 (EXACT, FLOAT, MANIFOLD) and each way of getting the result:
 
@@ -119,7 +119,7 @@ def main() -> None:
             f"{'volume = sphere - cutter, 2 closed shells' if ok else 'FAILED'} |"
         )
 
-    # MANIFOLD on a non-manifold target: the modifier does nothing (FACTS.md) ...
+    # MANIFOLD on a non-manifold target: the modifier does nothing (docs/facts.md) ...
     import bmesh  # after bpy (the bpy module provides it)
 
     open_obj = copy_of(sphere)

@@ -27,7 +27,7 @@ from typing import Any
 import bpy
 from pydantic import BaseModel, ValidationError
 
-from recipes import checks
+from recipes import __version__, checks
 from recipes.errors import InvalidInput, LimitExceeded
 
 from . import protocol
@@ -60,7 +60,7 @@ class Settings:
     #: Further folders files may be read from (BP_IMPORT_DIR, os.pathsep-separated).
     import_dirs: list[Path] = field(default_factory=lambda: import_dirs_from_env())
     max_vertices: int = 5_000_000
-    version: str = "0.1.0"
+    version: str = field(default_factory=lambda: __version__)
     allow_code: bool = False  # execute_code runs arbitrary Python: only with --allow-code
 
 

@@ -1,6 +1,6 @@
 """The headless host: a socket server whose requests run on the process's main thread.
 
-bpy timers never fire in module mode (FACTS.md), so this host runs its own loop: socket
+bpy timers never fire in module mode (docs/facts.md), so this host runs its own loop: socket
 threads only read and write frames, and put each request on a queue that the main thread
 drains, calling the shared dispatch table. One request runs at a time, in arrival order, so
 clients never see each other's half-done work and replies never cross.

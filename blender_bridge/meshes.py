@@ -1,7 +1,7 @@
 """The one place that turns core arrays into Blender meshes, and Blender meshes back into arrays.
 
 Writing goes through attribute buffers with exact dtypes (float32 positions, int32 corner
-vertices and loop starts): FACTS.md measured 0.011 s for 64,000 vertices this way against
+vertices and loop starts): docs/facts.md measured 0.011 s for 64,000 vertices this way against
 0.153 s for per-element bmesh and 0.155 s for from_pydata. Reading uses the same buffers.
 """
 
@@ -189,6 +189,24 @@ def mesh_arrays(me: bpy.types.Mesh) -> MeshArrays:
         edges=edges.reshape(-1, 2),
         material_indices=mats,
     )
+
+
+def world_arrays(me: bpy.types.Mesh, matrix: Any) -> MeshArrays:
+    """A mesh datablock's arrays in world space under matrix (4x4)."""
+    arrays = mesh_arrays(me)
+    m = np.array(matrix, dtype=np.float64)
+    if len(arrays.vertices) and not np.allclose(m, np.eye(4)):
+        v = arrays.vertices.astype(np.float64) @ m[:3, :3].T + m[:3, 3]
+        arrays.vertices = v.astype(np.float32)
+    return arrays
+
+
+def material_indices(me: bpy.types.Mesh) -> np.ndarray:
+    """The material slot (f,) int32 of every face of a mesh datablock."""
+    out = np.zeros(len(me.polygons), np.int32)
+    if len(out):
+        me.polygons.foreach_get("material_index", out)
+    return out
 
 
 # -- Tubes through Geometry Nodes ----------------------------------------------------------

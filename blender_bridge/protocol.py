@@ -63,7 +63,9 @@ class Frame:
     attachments: dict[str, Any] = field(default_factory=dict)
 
 
-def encode(header: dict[str, Any], attachments: dict[str, Any] | None = None) -> list[bytes]:
+def encode(
+    header: dict[str, Any], attachments: dict[str, Any] | None = None
+) -> list[bytes | memoryview]:
     """Frame parts ready for sendall: prefix, header JSON, then each attachment's bytes."""
     header = dict(header)
     parts: list[bytes | memoryview] = []
@@ -99,7 +101,9 @@ def encode(header: dict[str, Any], attachments: dict[str, Any] | None = None) ->
     return [PREFIX.pack(MAGIC, len(head), offset), head, *parts]
 
 
-def encode_reply(header: dict[str, Any], attachments: dict[str, Any] | None = None) -> list[bytes]:
+def encode_reply(
+    header: dict[str, Any], attachments: dict[str, Any] | None = None
+) -> list[bytes | memoryview]:
     """Encode a reply; one that cannot be encoded (a dtype the wire refuses, NaN in the JSON)
     becomes an internal-error reply with the same id, so the connection survives."""
     try:

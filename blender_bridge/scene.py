@@ -1,4 +1,5 @@
-"""Scene look-ups and reports shared by operations: objects by name, and what an object is."""
+"""Scene look-ups and reports shared by operations: objects by name, what an object is, and
+removing an object with its mesh."""
 
 from __future__ import annotations
 
@@ -23,6 +24,30 @@ def object_named(name: Any, field: str = "name") -> bpy.types.Object:
     if obj is None:
         raise not_found(name, field)
     return obj
+
+
+def mesh_of(name: Any, field: str, need_faces: bool = False) -> bpy.types.Object:
+    """The named scene object, which must be a mesh (with faces where asked)."""
+    obj = object_named(name, field)
+    if obj.type != "MESH":
+        raise OpError(protocol.INVALID_INPUT, f"{obj.name!r} is a {obj.type}, not a mesh", field)
+    if need_faces and not len(obj.data.polygons):
+        raise OpError(protocol.INVALID_INPUT, f"{obj.name!r} has no faces", field)
+    return obj
+
+
+def remove_object_and_mesh(obj: bpy.types.Object | None) -> None:
+    """Remove an object, and its data when nothing else uses it; None, or an object already
+    gone, is nothing to do."""
+    if obj is None:
+        return
+    try:
+        data = obj.data
+        bpy.data.objects.remove(obj, do_unlink=True)
+        if data is not None and data.users == 0:
+            bpy.data.meshes.remove(data)
+    except ReferenceError:
+        pass
 
 
 def objects_named(names: Any, field: str = "names") -> list[bpy.types.Object]:

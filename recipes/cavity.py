@@ -4,7 +4,7 @@
   inside the shell (:func:`expected_volume_change`; the analytic ellipsoid volume is larger,
   see recipes.ellipsoid);
 * what it did: :func:`classify_boolean` compares recipes.measure.mesh_stats of the shell before
-  and after and returns a verdict the tool can report. FACTS.md: the MANIFOLD solver returns
+  and after and returns a verdict the tool can report. docs/facts.md: the MANIFOLD solver returns
   FINISHED and leaves the mesh unchanged on non-manifold input, so only the geometry tells;
 * which faces line the cavity, for the endocardium material: the catalogue's two heuristics
   (assign_cavity_material), vectorized, plus a geometric one. The robust default is the

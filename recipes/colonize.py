@@ -11,7 +11,7 @@ Eurographics Workshop on Natural Phenomena 2007. Each iteration:
 While no attractor is within d_i of a root's tree, the root grows straight along its
 initial direction (Runions' trunk phase), at most ``trunk_steps`` steps.
 
-Stop rules (FACTS.md: plain growth oscillates, regrowing the same child from ~118 iterations
+Stop rules (docs/facts.md: plain growth oscillates, regrowing the same child from ~118 iterations
 on): a child closer than ``min_gap`` (default D/10) to an existing node or to an earlier
 child of the same iteration is not added. The state then repeats exactly, so the run stops
 when an iteration adds nothing ("no_progress"), when no node is influenced and no trunk can

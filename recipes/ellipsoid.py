@@ -1,9 +1,9 @@
 """Closed, manifold, outward-oriented ellipsoid meshes (boolean cutters, chamber models).
 
 An icosahedron is subdivided by edge midpoints (each triangle -> 4), projected on the unit
-sphere, then scaled by the semi-axes, rotated and moved to the centre. Subdivision is
-vectorized: the three edges of every triangle get a 1-D integer key (min * n + max), np.unique
-gives one new vertex per undirected edge, so there is no per-face Python loop.
+sphere (the recipes' one builder, :func:`recipes.primitives.unit_icosphere`: one new vertex
+per undirected edge through a 1-D integer key, no per-face Python loop), then scaled by the
+semi-axes, rotated and moved to the centre.
 
 Counts at subdivision s: vertices 10 * 4**s + 2, triangles 20 * 4**s (s = 3: 642 / 1280).
 Blender's ``primitive_ico_sphere_add(subdivisions=k)`` counts the bare icosahedron as k = 1, so
@@ -23,59 +23,20 @@ import numpy as np
 
 from . import checks
 from .errors import InvalidInput
-from .mesh import MeshArrays
+from .mesh import MeshArrays, vec3
 from .meshops import signed_volume
+from .primitives import unit_icosphere
 
 MAX_SUBDIVISIONS = 6
 
-_PHI = (1.0 + math.sqrt(5.0)) / 2.0
-_ICO_V = np.array(
-    [
-        [-1, _PHI, 0], [1, _PHI, 0], [-1, -_PHI, 0], [1, -_PHI, 0],
-        [0, -1, _PHI], [0, 1, _PHI], [0, -1, -_PHI], [0, 1, -_PHI],
-        [_PHI, 0, -1], [_PHI, 0, 1], [-_PHI, 0, -1], [-_PHI, 0, 1],
-    ],
-    dtype=np.float64,
-)  # fmt: skip
-_ICO_F = np.array(
-    [
-        [0, 11, 5], [0, 5, 1], [0, 1, 7], [0, 7, 10], [0, 10, 11],
-        [1, 5, 9], [5, 11, 4], [11, 10, 2], [10, 7, 6], [7, 1, 8],
-        [3, 9, 4], [3, 4, 2], [3, 2, 6], [3, 6, 8], [3, 8, 9],
-        [4, 9, 5], [2, 4, 11], [6, 2, 10], [8, 6, 7], [9, 8, 1],
-    ],
-    dtype=np.int64,
-)  # fmt: skip
-
 
 def icosphere(subdivisions: int = 3) -> tuple[np.ndarray, np.ndarray]:
-    """Unit sphere from a subdivided icosahedron.
+    """Unit sphere from a subdivided icosahedron (:func:`recipes.primitives.unit_icosphere`).
 
     subdivisions: 0..6. Returns (vertices (10*4**s + 2, 3) float64 on the unit sphere,
     triangles (20*4**s, 3) int64, counter-clockwise seen from outside).
     """
-    s = checks.integer(subdivisions, "subdivisions", 0, MAX_SUBDIVISIONS)
-    V = _ICO_V / np.linalg.norm(_ICO_V, axis=1, keepdims=True)
-    F = _ICO_F.copy()
-    for _ in range(s):
-        n = len(V)
-        a, b, c = F[:, 0], F[:, 1], F[:, 2]
-        ends = np.stack([np.stack([a, b], 1), np.stack([b, c], 1), np.stack([c, a], 1)], 1)
-        lo, hi = ends.min(axis=2), ends.max(axis=2)  # (f, 3)
-        keys, inv = np.unique((lo * n + hi).ravel(), return_inverse=True)
-        mid_v = V[keys // n] + V[keys % n]
-        V = np.concatenate([V, mid_v / np.linalg.norm(mid_v, axis=1, keepdims=True)])
-        m = n + inv.reshape(-1, 3)  # midpoints of ab, bc, ca
-        mab, mbc, mca = m[:, 0], m[:, 1], m[:, 2]
-        F = np.concatenate(
-            [
-                np.stack([a, mab, mca], 1),
-                np.stack([mab, b, mbc], 1),
-                np.stack([mca, mbc, c], 1),
-                np.stack([mab, mbc, mca], 1),
-            ]
-        )
-    return V, F
+    return unit_icosphere(checks.integer(subdivisions, "subdivisions", 0, MAX_SUBDIVISIONS))
 
 
 def euler_xyz_matrix(degrees: Any, field: str = "rotation") -> np.ndarray:
@@ -83,7 +44,7 @@ def euler_xyz_matrix(degrees: Any, field: str = "rotation") -> np.ndarray:
 
     degrees: (3,) angles in degrees about X, Y, Z.
     """
-    ang = checks.points([degrees], field, dims=3)[0]
+    ang = vec3(degrees, field)
     x, y, z = np.radians(ang)
     cx, sx, cy, sy, cz, sz = np.cos(x), np.sin(x), np.cos(y), np.sin(y), np.cos(z), np.sin(z)
     rx = np.array([[1, 0, 0], [0, cx, -sx], [0, sx, cx]])
@@ -117,7 +78,7 @@ def ellipsoid_points(
     unit_points: np.ndarray, center: Any, semi_axes: Any, rotation: Any = None
 ) -> np.ndarray:
     """Map points of the unit sphere (m, 3) onto the ellipsoid: centre + R @ (semi_axes * u)."""
-    c = checks.points([center], "center")[0]
+    c = vec3(center, "center")
     s = checks.positive_array(semi_axes, "semi_axes", 3)
     R = rotation_matrix(rotation)
     return c + (np.asarray(unit_points, np.float64) * s) @ R.T
@@ -166,7 +127,7 @@ def inside_ellipsoid(points: Any, center: Any, semi_axes: Any, rotation: Any = N
     """Implicit value q(p) = |R^T (p - c) / s|^2 for points (m, 3): < 1 inside, 1 on, > 1
     outside the analytic ellipsoid. Returns (m,) float64."""
     P = checks.points(points, "points")
-    c = checks.points([center], "center")[0]
+    c = vec3(center, "center")
     s = checks.positive_array(semi_axes, "semi_axes", 3)
     R = rotation_matrix(rotation)
     local = (P - c) @ R / s

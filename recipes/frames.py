@@ -2,7 +2,7 @@
 
 Method: the double reflection of Wang, Juttler, Zheng & Liu, "Computation of Rotation Minimizing
 Frames", ACM TOG 27(1), 2008 — fourth order, where the projection and rotation methods (the
-catalogue's quaternion step) are second order. FACTS.md measured that with only points given the
+catalogue's quaternion step) are second order. docs/facts.md measured that with only points given the
 tangent estimate dominates the error, so tangents come from the derivative of an interpolating
 quintic spline in chord-length parameter (periodic for closed curves), never from one-sided end
 differences.

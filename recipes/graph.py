@@ -4,7 +4,7 @@ A graph here is two arrays: nodes (n, 3) float64 positions (model units) and edg
 int64 node indices, undirected. Every recipe of the catalogue's Sez. 12-13 (plexus, Delaunay,
 Voronoi, MST, space colonization) returns one, and ``to_mesh`` turns it into a wire mesh.
 
-Undirected edges are deduplicated through a 1-D integer key ``min * n + max`` (FACTS.md:
+Undirected edges are deduplicated through a 1-D integer key ``min * n + max`` (docs/facts.md:
 ~1 ms where ``np.unique(axis=0)`` on rows costs 45-97 ms for Delaunay-sized edge sets).
 """
 

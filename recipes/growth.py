@@ -25,7 +25,7 @@ slower-growing neighbours) the excess length has to buckle, and repulsion keeps 
 passing through each other. A spring step alone (the catalogue's ``differential_growth_step``,
 growth_rate=0 and split=False here) only relaxes. With growth_rate=0 the model is Hoff's:
 growth only where repulsion from non-neighbours stretches edges past split_length.
-FACTS.md: a perfectly regular mesh gives zero spring force, so test inputs are jittered.
+docs/facts.md: a perfectly regular mesh gives zero spring force, so test inputs are jittered.
 
 Edge-length guarantees (both variants), with min_length <= split_length / 2:
 
@@ -521,7 +521,7 @@ def _flip_surface(
     return F, E2, FE2, count2, vals[o][pos], len(c), np.concatenate([f1[c], f2[c]])
 
 
-def _flips(X, F, E, FE, count, rest, s, lo, stats, faces=None):  # type: ignore[no-untyped-def]
+def _flips(X, F, E, FE, count, rest, s, lo, stats, faces=None):
     """Up to _FLIP_ROUNDS rounds of :func:`_flip_surface`; counts flips in stats.
 
     faces: the only faces whose edges the first round tests (None: every edge; after the

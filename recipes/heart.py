@@ -156,7 +156,7 @@ CATALOGUE_CHAMBERS: dict[str, Chamber] = {
 MIN_WALL = {"LV": 0.006, "RV": 0.003, "LA": 0.002, "RA": 0.002}
 
 #: Material slots: 0 = outer myocardium, 1 = cavity lining (endocardium); linear RGBA.
-MATERIALS = {
+MATERIALS: dict[str, dict[str, Any]] = {
     "myocardium": {"slot": 0, "color": (0.45, 0.05, 0.06, 1.0)},
     "endocardium": {"slot": 1, "color": (0.80, 0.42, 0.42, 1.0)},
 }

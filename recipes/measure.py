@@ -20,7 +20,8 @@ import numpy as np
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
-from .mesh import MeshArrays
+from .mesh import MeshArrays, fan_triangles
+from .meshops import signed_volume
 from .sets import unique
 
 
@@ -30,25 +31,13 @@ def _components(n_nodes: int, a: np.ndarray, b: np.ndarray) -> tuple[int, np.nda
     return connected_components(g, directed=False)
 
 
-def _fan_triangles(mesh: MeshArrays) -> np.ndarray:
-    """Every polygon as a fan from its first corner: (t, 3) vertex indices."""
-    sizes = mesh.face_sizes.astype(np.int64)
-    n_tri = np.maximum(sizes - 2, 0)
-    face_of_tri = np.repeat(np.arange(len(sizes)), n_tri)
-    # Position of each triangle within its face's fan: 0, 1, ..., size - 3.
-    first_tri = np.concatenate([[0], np.cumsum(n_tri)[:-1]])
-    local = np.arange(int(n_tri.sum())) - first_tri[face_of_tri]
-    start = mesh.face_starts.astype(np.int64)[face_of_tri]
-    cv = mesh.corner_verts
-    return np.stack([cv[start], cv[start + local + 1], cv[start + local + 2]], axis=1)
-
-
 def mesh_stats(mesh: MeshArrays, volume_always: bool = False) -> dict[str, Any]:
     """Statistics of a polygon (and/or wire) mesh.
 
     Returns a JSON-ready dict: vertices, edges, faces, triangles, bbox_min, bbox_max,
     dimensions (model units), area (units^2), volume (units^3, signed by orientation; None
-    unless watertight, or always when volume_always), boundary_edges, non_manifold_edges,
+    unless watertight, or always when volume_always: then, for an open mesh, the signed
+    tetrahedra about the origin), boundary_edges, non_manifold_edges,
     non_manifold_vertices, wire_edges, loose_vertices, degenerate_faces, inconsistent_edges,
     parts (connected pieces), closed_shells (pieces that are themselves watertight),
     is_manifold, watertight.
@@ -116,15 +105,13 @@ def mesh_stats(mesh: MeshArrays, volume_always: bool = False) -> dict[str, Any]:
     n_parts, part = _components(nv, ea, eb) if nv else (0, np.zeros(0, np.int64))
     n_parts = int(n_parts) - loose_vertices
 
-    tris = _fan_triangles(mesh)
+    tris, tri_face = fan_triangles(mesh)
     p0, p1, p2 = v[tris[:, 0]], v[tris[:, 1]], v[tris[:, 2]]
     cross = np.cross(p1 - p0, p2 - p0)
     tri_area = 0.5 * np.linalg.norm(cross, axis=1)
-    tri_face = np.repeat(np.arange(nf), np.maximum(sizes - 2, 0))
     face_area = np.bincount(tri_face, weights=tri_area, minlength=nf)
     extent = float(np.ptp(v, axis=0).max()) if nv else 0.0
     degenerate = int((face_area <= 1e-12 * max(extent, 1e-30) ** 2).sum())
-    tri_vol = np.einsum("ij,ij->i", p0, np.cross(p1, p2)) / 6.0
 
     # Closed shells: face-connected pieces whose own edges are all used twice, consistently.
     closed_shells = 0
@@ -138,7 +125,11 @@ def mesh_stats(mesh: MeshArrays, volume_always: bool = False) -> dict[str, Any]:
 
     is_manifold = bool(nf > 0 and non_manifold_e == 0 and nm_vertices == 0 and inconsistent == 0)
     watertight = bool(is_manifold and boundary == 0)
-    volume = float(tri_vol.sum()) if (watertight or volume_always) and nf else None
+    volume = None
+    if watertight:
+        volume = signed_volume(v, tris)  # about the centroid: exact for a closed surface
+    elif volume_always and nf:
+        volume = signed_volume(v, tris, about=(0.0, 0.0, 0.0))  # an open one: origin-bound
     return {
         "vertices": nv,
         "edges": int(n_face_edges + n_wire),

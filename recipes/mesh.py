@@ -3,6 +3,9 @@
 A polygon mesh is stored as Blender stores it: ``corner_verts`` lists the vertex of every face
 corner, face ``i`` owns corners ``face_starts[i] : face_starts[i] + face_sizes[i]``. Optional
 ``edges`` hold loose edges (graphs, wire meshes); faces' edges are derived, never stored.
+
+Also here, written once for every recipe: :func:`fan_triangles` (polygons to triangles) and
+:func:`vec3` (one validated 3-vector argument).
 """
 
 from __future__ import annotations
@@ -11,6 +14,8 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
+
+from .errors import InvalidInput
 
 
 @dataclass
@@ -92,3 +97,43 @@ class MeshArrays:
             self.corner_verts[s : s + k].tolist()
             for s, k in zip(self.face_starts.tolist(), self.face_sizes.tolist())
         ]
+
+
+def fan_triangles(mesh: MeshArrays) -> tuple[np.ndarray, np.ndarray]:
+    """Every polygon as a fan from its first corner (corner 0 to each later edge).
+
+    Returns (triangles (t, 3) int64 vertex indices keeping each face's winding,
+    face_of_triangle (t,) int64 index of the source face); a face of k >= 3 corners gives
+    k - 2 triangles, one of fewer corners none. Fans are exact for convex faces, which is
+    what the recipes build (quads and triangles).
+    """
+    sizes = mesh.face_sizes.astype(np.int64)
+    n_tri = np.maximum(sizes - 2, 0)
+    face = np.repeat(np.arange(len(sizes), dtype=np.int64), n_tri)
+    # Position of each triangle within its face's fan: 0, 1, ..., size - 3.
+    first = np.cumsum(n_tri) - n_tri
+    local = np.arange(int(n_tri.sum()), dtype=np.int64) - first[face]
+    start = mesh.face_starts.astype(np.int64)[face]
+    cv = mesh.corner_verts.astype(np.int64)
+    return np.stack([cv[start], cv[start + local + 1], cv[start + local + 2]], axis=1), face
+
+
+def vec3(value: Any, field: str, *, broadcast: bool = False, nonzero: bool = False) -> np.ndarray:
+    """value as a finite float64 (3,) vector (a copy), or InvalidInput naming field.
+
+    Accepts any array-like of 3 numbers (also nested, e.g. [[x, y, z]]). broadcast: a single
+    number s means (s, s, s) (radii, sizes). nonzero: refuse a vector shorter than 1e-12
+    (directions).
+    """
+    try:
+        arr = np.array(value, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise InvalidInput(field, f"must be 3 finite numbers, got {value!r}") from None
+    if broadcast and arr.ndim == 0:
+        arr = np.full(3, float(arr))
+    arr = arr.reshape(-1)
+    if arr.shape != (3,) or not np.isfinite(arr).all():
+        raise InvalidInput(field, f"must be 3 finite numbers, got {arr.tolist()}")
+    if nonzero and np.linalg.norm(arr) < 1e-12:
+        raise InvalidInput(field, "must be a non-zero vector")
+    return arr

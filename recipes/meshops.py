@@ -13,13 +13,15 @@ a triangle by Voronoi regions, Ericson, "Real-Time Collision Detection", 2005, s
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 
 from .errors import InvalidInput
-from .mesh import MeshArrays
+from .mesh import MeshArrays, fan_triangles
 from .sets import unique
 
 #: Entries per temporary (points x triangles) block in the O(P*F) loops (memory bound).
@@ -27,24 +29,17 @@ _BLOCK = 1 << 21
 
 
 def triangulate(mesh: MeshArrays) -> tuple[np.ndarray, np.ndarray]:
-    """Fan-triangulate every polygon of mesh (corner 0 to each later edge).
+    """Fan-triangulate every polygon of mesh (corner 0 to each later edge), refusing faces
+    of fewer than 3 corners.
 
     Returns (triangles (t, 3) int64 vertex indices keeping each face's winding,
-    face_of_triangle (t,) int64 index of the source face). Fans are exact for convex faces,
-    which is what the recipes build (quads and triangles).
+    face_of_triangle (t,) int64 index of the source face): :func:`recipes.mesh.fan_triangles`.
     """
-    sizes = mesh.face_sizes.astype(np.int64)
+    sizes = mesh.face_sizes
     if sizes.size and sizes.min() < 3:
         i = int(np.argmin(sizes))
         raise InvalidInput(f"mesh.face_sizes[{i}]", f"faces need >= 3 corners, got {sizes[i]}")
-    counts = sizes - 2
-    face = np.repeat(np.arange(len(sizes), dtype=np.int64), counts)
-    first = np.cumsum(counts) - counts
-    local = np.arange(int(counts.sum()), dtype=np.int64) - np.repeat(first, counts) + 1
-    start = mesh.face_starts.astype(np.int64)[face]
-    cv = mesh.corner_verts.astype(np.int64)
-    tris = np.stack([cv[start], cv[start + local], cv[start + local + 1]], axis=1)
-    return tris, face
+    return fan_triangles(mesh)
 
 
 def edge_topology(F: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -89,16 +84,50 @@ def triangle_areas(V: np.ndarray, F: np.ndarray) -> np.ndarray:
     return 0.5 * np.linalg.norm(np.cross(V[F[:, 1]] - V[F[:, 0]], V[F[:, 2]] - V[F[:, 0]]), axis=1)
 
 
-def signed_volume(V: np.ndarray, F: np.ndarray) -> float:
+def _six_volumes(V: np.ndarray, F: np.ndarray, apex: np.ndarray) -> np.ndarray:
+    """6 x the signed volume of each tetrahedron (apex, a, b, c), (f,) float64; apex (3,) or
+    one per triangle (f, 3)."""
+    a, b, c = V[F[:, 0]] - apex, V[F[:, 1]] - apex, V[F[:, 2]] - apex
+    return np.einsum("ij,ij->i", a, np.cross(b, c))
+
+
+def signed_volume(V: np.ndarray, F: np.ndarray, about: Any = None) -> float:
     """Enclosed volume of a closed triangle mesh (cubic length units): > 0 when outward-wound.
 
-    Sum of signed tetrahedra (origin, a, b, c) / 6; translation-invariant for closed meshes
-    (computed about the vertex centroid to limit cancellation).
+    Sum of signed tetrahedra (apex, a, b, c) / 6 by the divergence theorem. For a closed mesh
+    the apex does not change the result, so it defaults to the vertex centroid, which limits
+    cancellation (a unit cube about 1e6 from the origin comes out 1 to rounding, where the
+    origin as apex can be off by tens). about: a fixed apex (3,), e.g. (0, 0, 0) for the
+    origin-dependent "volume" of an open surface.
     """
     V = np.asarray(V, np.float64)
-    V = V - V.mean(axis=0)
-    a, b, c = V[F[:, 0]], V[F[:, 1]], V[F[:, 2]]
-    return float(np.einsum("ij,ij->i", a, np.cross(b, c)).sum() / 6.0)
+    apex = V.mean(axis=0) if about is None else np.asarray(about, np.float64).reshape(3)
+    return float(_six_volumes(V, F, apex).sum() / 6.0)
+
+
+def signed_volumes(
+    V: np.ndarray, F: np.ndarray, labels: np.ndarray, minlength: int = 0
+) -> np.ndarray:
+    """Enclosed volume of each label's triangles, (max(labels.max() + 1, minlength),) float64.
+
+    labels (f,) int >= 0, one per triangle; each label's triangles must form closed surfaces
+    (shells, cells, face components). Each label's tetrahedra have the centroid of its own
+    triangle corners as apex (as :func:`signed_volume`, translation-invariant and little
+    cancellation), summed by np.bincount. A label without triangles gets 0.
+    """
+    V = np.asarray(V, np.float64)
+    F = np.asarray(F, np.int64).reshape(-1, 3)
+    lab = np.asarray(labels, np.int64).ravel()
+    size = max(int(lab.max()) + 1 if len(lab) else 0, minlength)
+    corners = V[F[:, 0]] + V[F[:, 1]] + V[F[:, 2]]
+    n = 3 * np.bincount(lab, minlength=size)
+    centre = (
+        np.stack(
+            [np.bincount(lab, weights=corners[:, k], minlength=size) for k in range(3)], axis=1
+        )
+        / np.maximum(n, 1)[:, None]
+    )
+    return np.bincount(lab, weights=_six_volumes(V, F, centre[lab]), minlength=size) / 6.0
 
 
 def shell_count(F: np.ndarray, n: int) -> int:

@@ -1,6 +1,6 @@
 """Euclidean minimum spanning tree of a point cloud (catalogue Sez. 12.4).
 
-The catalogue runs Kruskal (1956) with a heap over all N^2/2 pairs in Python (FACTS.md:
+The catalogue runs Kruskal (1956) with a heap over all N^2/2 pairs in Python (docs/facts.md:
 1.35 s for 2,000 points). Every Euclidean MST is a subgraph of the Delaunay triangulation
 (Shamos & Hoey 1975, in any dimension), so the MST of the Delaunay graph — O(n) edges — is the
 EMST: Qhull (Barber et al. 1996) gives the Delaunay edges, scipy.sparse.csgraph's

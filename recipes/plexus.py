@@ -1,6 +1,6 @@
 """Plexus: connect every pair of points closer than a threshold (catalogue Sez. 12.1).
 
-The catalogue's ``plexus_effect`` tests all N^2/2 pairs in Python (FACTS.md: 818 ms for 2,000
+The catalogue's ``plexus_effect`` tests all N^2/2 pairs in Python (docs/facts.md: 818 ms for 2,000
 points). Here a KD-tree (scipy.spatial.cKDTree, Maneewongvatana & Mount's sliding-midpoint
 kd-tree) reports the pairs directly: ``query_pairs(r, output_type='ndarray')`` costs
 O(n log n + pairs). An optional per-point cap keeps each point's k shortest edges,

@@ -12,70 +12,41 @@ from typing import Any
 import numpy as np
 
 from . import checks
-from .errors import InvalidInput
-from .mesh import MeshArrays
+from .mesh import MeshArrays, vec3
 
 _PHI = (1.0 + 5.0**0.5) / 2.0
+#: The icosahedron: 12 vertices (cyclic permutations of (0, +-1, +-phi)), 20 triangles
+#: counter-clockwise seen from outside.
 _ICO_V = np.array(
     [
-        [-1, _PHI, 0],
-        [1, _PHI, 0],
-        [-1, -_PHI, 0],
-        [1, -_PHI, 0],
-        [0, -1, _PHI],
-        [0, 1, _PHI],
-        [0, -1, -_PHI],
-        [0, 1, -_PHI],
-        [_PHI, 0, -1],
-        [_PHI, 0, 1],
-        [-_PHI, 0, -1],
-        [-_PHI, 0, 1],
+        [-1, _PHI, 0], [1, _PHI, 0], [-1, -_PHI, 0], [1, -_PHI, 0],
+        [0, -1, _PHI], [0, 1, _PHI], [0, -1, -_PHI], [0, 1, -_PHI],
+        [_PHI, 0, -1], [_PHI, 0, 1], [-_PHI, 0, -1], [-_PHI, 0, 1],
     ],
     dtype=np.float64,
-)
+)  # fmt: skip
 _ICO_F = np.array(
     [
-        [0, 11, 5],
-        [0, 5, 1],
-        [0, 1, 7],
-        [0, 7, 10],
-        [0, 10, 11],
-        [1, 5, 9],
-        [5, 11, 4],
-        [11, 10, 2],
-        [10, 7, 6],
-        [7, 1, 8],
-        [3, 9, 4],
-        [3, 4, 2],
-        [3, 2, 6],
-        [3, 6, 8],
-        [3, 8, 9],
-        [4, 9, 5],
-        [2, 4, 11],
-        [6, 2, 10],
-        [8, 6, 7],
-        [9, 8, 1],
+        [0, 11, 5], [0, 5, 1], [0, 1, 7], [0, 7, 10], [0, 10, 11],
+        [1, 5, 9], [5, 11, 4], [11, 10, 2], [10, 7, 6], [7, 1, 8],
+        [3, 9, 4], [3, 4, 2], [3, 2, 6], [3, 6, 8], [3, 8, 9],
+        [4, 9, 5], [2, 4, 11], [6, 2, 10], [8, 6, 7], [9, 8, 1],
     ],
     dtype=np.int64,
-)
-
-
-def _center(value: Any, field: str = "center") -> np.ndarray:
-    c = np.asarray(value, dtype=np.float64).reshape(-1)
-    if c.shape != (3,) or not np.isfinite(c).all():
-        raise InvalidInput(field, "must be 3 finite numbers")
-    return c
+)  # fmt: skip
 
 
 def unit_icosphere(subdivisions: int) -> tuple[np.ndarray, np.ndarray]:
-    """(vertices (10*4^s + 2, 3) on the unit sphere, triangles (20*4^s, 3)), outward.
+    """(vertices (10*4^s + 2, 3) float64 on the unit sphere, triangles (20*4^s, 3) int64),
+    counter-clockwise seen from outside: the one icosphere builder of the recipes.
 
     Each level splits every triangle in four at its edge midpoints (pushed to the sphere);
-    midpoints are shared through a 1-D edge key, so the mesh stays closed.
+    midpoints are shared through a 1-D edge key (min * n + max, np.unique), so the mesh
+    stays closed and no per-face Python loop runs. subdivisions >= 0; callers bound it.
     """
     v = _ICO_V / np.linalg.norm(_ICO_V, axis=1, keepdims=True)
     f = _ICO_F.copy()
-    for _ in range(subdivisions):
+    for _ in range(int(subdivisions)):
         nv = len(v)
         e = np.concatenate([f[:, [0, 1]], f[:, [1, 2]], f[:, [2, 0]]])
         key = np.minimum(e[:, 0], e[:, 1]) * nv + np.maximum(e[:, 0], e[:, 1])
@@ -106,7 +77,7 @@ def icosphere(
     r = checks.number(radius, "radius", lo=0.0, lo_open=True)
     s = checks.integer(subdivisions, "subdivisions", 0, 7)
     v, f = unit_icosphere(s)
-    return MeshArrays.from_faces(v * r + _center(center), f)
+    return MeshArrays.from_faces(v * r + vec3(center, "center"), f)
 
 
 def uv_sphere(
@@ -142,7 +113,7 @@ def uv_sphere(
     cv = np.concatenate([tri_top.ravel(), quads.ravel(), tri_bot.ravel()])
     sizes = np.concatenate([np.full(k, 3), np.full(len(quads), 4), np.full(k, 3)])
     return MeshArrays(
-        vertices=verts * r + _center(center),
+        vertices=verts * r + vec3(center, "center"),
         corner_verts=cv,
         face_starts=np.cumsum(sizes) - sizes,
         face_sizes=sizes,
@@ -165,7 +136,7 @@ def cylinder(
     a = np.arange(k) * (2 * np.pi / k)
     ring = np.stack([r * np.cos(a), r * np.sin(a), np.zeros(k)], 1)
     half = np.array([0.0, 0.0, h / 2])
-    verts = np.concatenate([ring - half, ring + half]) + _center(center)
+    verts = np.concatenate([ring - half, ring + half]) + vec3(center, "center")
     j = np.arange(k)
     j1 = (j + 1) % k
     quads = np.stack([j, j1, k + j1, k + j], 1)

@@ -35,7 +35,7 @@ from scipy.spatial import cKDTree
 from . import checks
 from .errors import InvalidInput, LimitExceeded
 from .graph import GrowingKDTree
-from .mesh import MeshArrays
+from .mesh import MeshArrays, fan_triangles, vec3
 from .sets import unique
 
 #: Most points one call returns.
@@ -58,15 +58,6 @@ def _spacing(min_spacing: Any) -> float | None:
     if min_spacing is None:
         return None
     return checks.number(min_spacing, "min_spacing", lo=0.0, lo_open=True)
-
-
-def _vec3(value: Any, field: str) -> np.ndarray:
-    arr = np.asarray(value, dtype=np.float64)
-    if arr.ndim == 0:
-        arr = np.full(3, float(arr))
-    if arr.shape != (3,) or not np.isfinite(arr).all():
-        raise InvalidInput(field, f"must be 3 finite numbers, got {np.asarray(value).tolist()}")
-    return arr
 
 
 def _draw(
@@ -136,7 +127,7 @@ def in_box(
     """
     n = _count(count, min_spacing is not None)
     r = _spacing(min_spacing)
-    lo, hi = _vec3(low, "low"), _vec3(high, "high")
+    lo, hi = vec3(low, "low", broadcast=True), vec3(high, "high", broadcast=True)
     if not (hi > lo).all():
         raise InvalidInput("high", "must exceed low on every axis")
 
@@ -160,8 +151,8 @@ def in_ellipsoid(
     """
     n = _count(count, min_spacing is not None)
     r = _spacing(min_spacing)
-    c = _vec3(center, "center")
-    ax = _vec3(radii, "radii")
+    c = vec3(center, "center", broadcast=True)
+    ax = vec3(radii, "radii", broadcast=True)
     if not (ax > 0).all():
         raise InvalidInput("radii", "must be > 0")
 
@@ -183,7 +174,7 @@ def on_sphere(
     """Uniform points (count, 3) on a sphere's surface (normalized Gaussian directions)."""
     n = _count(count, min_spacing is not None)
     sp = _spacing(min_spacing)
-    c = _vec3(center, "center")
+    c = vec3(center, "center", broadcast=True)
     rad = checks.number(radius, "radius", lo=0.0, lo_open=True)
 
     def sampler(rng: np.random.Generator, k: int) -> np.ndarray:
@@ -192,19 +183,6 @@ def on_sphere(
 
     area = 4.0 * np.pi * rad**2
     return _draw(sampler, n, sp, np.random.default_rng(seed), area * (sp or 1.0))
-
-
-def fan_triangles(mesh: MeshArrays) -> tuple[np.ndarray, np.ndarray]:
-    """(triangles (t, 3) vertex indices, face index (t,)) of every polygon fanned from its
-    first corner."""
-    sizes = mesh.face_sizes.astype(np.int64)
-    n_tri = np.maximum(sizes - 2, 0)
-    face = np.repeat(np.arange(len(sizes)), n_tri)
-    first = np.cumsum(n_tri) - n_tri
-    local = np.arange(int(n_tri.sum())) - first[face]
-    start = mesh.face_starts.astype(np.int64)[face]
-    cv = mesh.corner_verts.astype(np.int64)
-    return np.stack([cv[start], cv[start + local + 1], cv[start + local + 2]], axis=1), face
 
 
 def _mesh_triangles(mesh: Any, field: str = "mesh") -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -38,6 +38,7 @@ import numpy as np
 from . import checks, noise
 from .errors import InvalidInput
 from .frames import Frames
+from .mesh import vec3
 from .propagate import transport_frames
 
 #: Largest number of steps one growth may take.
@@ -113,16 +114,6 @@ _KINDS = {
 }
 
 
-def _vec3(value: Any, field: str, nonzero: bool = False) -> np.ndarray:
-    v = checks.points([value] if np.ndim(value) == 1 else value, field, 1)
-    if v.shape != (1, 3):
-        raise InvalidInput(field, "must be one 3D vector")
-    v = v[0]
-    if nonzero and np.linalg.norm(v) < 1e-12:
-        raise InvalidInput(field, "must be a non-zero vector")
-    return v
-
-
 def parse_influence(value: Any, field: str = "influences[0]") -> Influence:
     """An influence from a dataclass instance or a dict {"type": "gravity", ...} (the
     dataclass fields as keys), validated; raises InvalidInput naming the field."""
@@ -141,11 +132,11 @@ def parse_influence(value: Any, field: str = "influences[0]") -> Influence:
         raise InvalidInput(field, f"must be an influence or a dict, got {type(value).__name__}")
     checks.number(inf.weight, f"{field}.weight", 0.0)
     if isinstance(inf, Gravity):
-        _vec3(inf.direction, f"{field}.direction", nonzero=True)
+        vec3(inf.direction, f"{field}.direction", nonzero=True)
     elif isinstance(inf, (Light, Attractor)):
-        _vec3(inf.position, f"{field}.position")
+        vec3(inf.position, f"{field}.position")
     elif isinstance(inf, Repulsion):
-        _vec3(inf.center, f"{field}.center")
+        vec3(inf.center, f"{field}.center")
         checks.number(inf.radius, f"{field}.radius", 0.0)
         if inf.falloff is not None:
             checks.number(inf.falloff, f"{field}.falloff", 0.0, lo_open=True)
@@ -234,8 +225,8 @@ def grow_tropism(
     it arrived with (tangents[0] = direction), as the catalogue's look_at(D) . T(d) frame;
     normals carried by the minimal rotation between consecutive directions (no twist).
     """
-    p0 = _vec3(start, "start")
-    l0 = _vec3(direction, "direction", nonzero=True)
+    p0 = vec3(start, "start")
+    l0 = vec3(direction, "direction", nonzero=True)
     l0 = l0 / np.linalg.norm(l0)
     n = checks.integer(steps, "steps", 1, MAX_STEPS)
     d = checks.number(step_length, "step_length", 0.0, lo_open=True)

@@ -30,6 +30,7 @@ from .delaunay import delaunay_graph_edges
 from .errors import InvalidInput, LimitExceeded
 from .graph import Graph, dedupe_edges
 from .mesh import MeshArrays
+from .meshops import signed_volumes
 from .sets import unique
 
 #: Most seeds for voronoi_edges (scipy Voronoi memory).
@@ -259,12 +260,11 @@ def voronoi_cells(
 
 def cell_volumes(mesh: MeshArrays, n_cells: int | None = None) -> np.ndarray:
     """Volume (units^3) of each cell of a voronoi_cells mesh, by material index: the signed
-    tetrahedra of each triangle with the origin (divergence theorem), summed per cell."""
-    v = mesh.vertices.astype(np.float64)
-    tri = mesh.corner_verts.reshape(-1, 3)
-    vol = np.einsum("ij,ij->i", v[tri[:, 0]], np.cross(v[tri[:, 1]], v[tri[:, 2]])) / 6.0
+    tetrahedra of each triangle (divergence theorem) about its cell's centroid, summed per
+    cell (:func:`recipes.meshops.signed_volumes`)."""
     mat = mesh.material_indices
     if mat is None:
         raise ValueError("cell_volumes needs a voronoi_cells mesh (material index per cell)")
     size = int(mat.max()) + 1 if n_cells is None else n_cells
-    return np.bincount(mat, weights=vol, minlength=size)
+    tri = mesh.corner_verts.reshape(-1, 3)
+    return signed_volumes(mesh.vertices, tri, mat, size)

@@ -2,7 +2,7 @@
 
 What goes in (Blender installs each listed wheel into its extensions site-packages):
 
-- `__init__.py` (from blender_bridge/extension/) whose register() imports blender_bridge.gui;
+- `__init__.py` (from blender_bridge/extension/) whose register() imports blender_bridge.ui;
 - blender_manifest.toml, from the template next to it, with this project's version and the
   wheels below;
 - our own code as a pure-Python wheel (`pip wheel . --no-deps`: recipes, blender_bridge,

@@ -1,29 +1,47 @@
 #!/usr/bin/env bash
-# Set up everything the project needs on a Debian/Ubuntu machine: Python 3.13 (the bpy wheel
-# of Blender 5.2 LTS exists for 3.13 only), the shared libraries bpy loads, and a virtual
-# environment .venv with the package, the embedded Blender and the test tools.
-# Idempotent: a second run only checks. Used by `make demo` and `make test`.
+# Set up everything the project needs on a Debian/Ubuntu machine: a Python for the embedded
+# Blender, the shared libraries bpy loads, and a virtual environment .venv with the package,
+# the embedded Blender and the test tools. Idempotent: a second run only checks. Used by
+# `make demo` and `make test`.
+#
+# Which Blender: the bpy wheel of Blender 5.2 LTS exists for Python 3.13 only, and Blender
+# 5.0's (bpy 5.0.1) for Python 3.11 only. In order: a Python 3.13 found on the machine; one
+# fetched by `uv python install 3.13` when uv is there; else a Python 3.11 (stock Debian 12 /
+# Ubuntu 22.04+deadsnakes) with Blender 5.0, which the bridge supports too. BP_PYTHON names
+# the interpreter to use instead (3.13 or 3.11).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
+# find_python 3.13 | 3.11: a working interpreter of that version (with venv), or nothing.
 find_python() {
-  local c
-  for c in "${PYTHON313:-}" python3.13 \
-           "$HOME"/.pyenv/versions/3.13*/bin/python3.13 /root/.pyenv/versions/3.13*/bin/python3.13 \
-           /usr/local/bin/python3.13 /usr/bin/python3.13; do
-    [ -n "$c" ] || continue
-    if "$c" -c 'import sys, venv; assert sys.version_info[:2] == (3, 13)' >/dev/null 2>&1; then
+  local v=$1 c
+  for c in python"$v" "$HOME"/.pyenv/versions/"$v"*/bin/python"$v" \
+           /root/.pyenv/versions/"$v"*/bin/python"$v" /usr/local/bin/python"$v" /usr/bin/python"$v"; do
+    if "$c" -c "import sys, venv; assert sys.version_info[:2] == (${v/./, })" >/dev/null 2>&1; then
       command -v "$c" || echo "$c"
       return 0
     fi
   done
   if command -v uv >/dev/null 2>&1; then
-    uv python find 3.13 2>/dev/null && return 0
+    uv python find "$v" 2>/dev/null && return 0
   fi
   return 1
 }
 
-# Shared libraries bpy loads (FACTS.md), and the Mesa EGL stack for Workbench renders
+# The interpreter for .venv, and which Blender goes with it.
+choose_python() {
+  if [ -n "${BP_PYTHON:-${PYTHON313:-}}" ]; then
+    echo "${BP_PYTHON:-$PYTHON313}"
+    return 0
+  fi
+  find_python 3.13 && return 0
+  if command -v uv >/dev/null 2>&1 && uv python install 3.13 >/dev/null 2>&1; then
+    uv python find 3.13 && return 0
+  fi
+  find_python 3.11
+}
+
+# Shared libraries bpy loads (docs/facts.md), and the Mesa EGL stack for Workbench renders
 # without a GPU (without an EGL vendor the first render aborts the process).
 LIBS=(libX11.so.6 libXrender.so.1 libXfixes.so.3 libXi.so.6 libxkbcommon.so.0 libSM.so.6
       libICE.so.6 libGL.so.1 libXext.so.6 libEGL.so.1 libgbm.so.1)
@@ -44,13 +62,20 @@ if [ ${#missing[@]} -gt 0 ]; then
   fi
 fi
 
-PY=$(find_python) || {
-  echo "setup: Python 3.13 not found (needed by the bpy 5.2 wheel)." >&2
-  echo "  Install it (e.g. 'pyenv install 3.13', 'uv python install 3.13', or your distribution's python3.13)" >&2
-  echo "  or point PYTHON313 at it." >&2
+PY=$(choose_python) || {
+  echo "setup: no Python 3.13 (for Blender 5.2's bpy wheel) nor 3.11 (for Blender 5.0's) found," >&2
+  echo "  and uv could not fetch one. Install one (e.g. 'uv python install 3.13', 'pyenv install" >&2
+  echo "  3.13', or your distribution's python3.11) or point BP_PYTHON at it." >&2
   exit 1
 }
-if [ ! -x .venv/bin/python ] || ! .venv/bin/python -c 'import sys; assert sys.version_info[:2] == (3, 13)' 2>/dev/null; then
+PYVER=$("$PY" -c 'import sys; print("%d.%d" % sys.version_info[:2])')
+case "$PYVER" in
+  3.13) BPY=5.2.3 ;;
+  3.11) BPY=5.0.1 ;;
+  *) echo "setup: $PY is Python $PYVER; the bpy wheels need 3.13 (Blender 5.2) or 3.11 (5.0)" >&2
+     exit 1 ;;
+esac
+if [ ! -x .venv/bin/python ] || [ "$(.venv/bin/python -c 'import sys; print("%d.%d" % sys.version_info[:2])' 2>/dev/null)" != "$PYVER" ]; then
   rm -rf .venv
   "$PY" -m venv .venv
 fi
@@ -61,10 +86,10 @@ if [ ! -e "$stamp" ]; then
   # own: a second clone (CI) installs it from disk instead of downloading it again.
   WHEELS="${XDG_CACHE_HOME:-$HOME/.cache}/blender-procedural/wheels"
   mkdir -p "$WHEELS"
-  ls "$WHEELS"/bpy-5.2.3-*.whl >/dev/null 2>&1 \
-    || .venv/bin/python -m pip download -q --no-deps -d "$WHEELS" "bpy==5.2.3"
+  ls "$WHEELS"/bpy-"$BPY"-*.whl >/dev/null 2>&1 \
+    || .venv/bin/python -m pip download -q --no-deps -d "$WHEELS" "bpy==$BPY"
   .venv/bin/python -m pip install -q --find-links "$WHEELS" -e ".[blender,dev]"
   rm -f .venv/.installed-*
   touch "$stamp"
 fi
-.venv/bin/python -c 'import bpy, numpy, mcp; print(f"setup: ok (Blender {bpy.app.version_string}, numpy {numpy.__version__})")'
+.venv/bin/python -c 'import bpy, numpy, mcp, sys; print(f"setup: ok (Blender {bpy.app.version_string} on Python {sys.version.split()[0]}, numpy {numpy.__version__})")'

@@ -40,7 +40,7 @@ class BridgeConnectionError(BridgeError):
 
 def _encode_request(
     rid: int, op: str, args: dict[str, Any], attachments: dict[str, Any] | None
-) -> list[bytes]:
+) -> list[bytes | memoryview]:
     """The frame parts of a request, or BridgeError naming what the wire refuses: a header
     over MAX_HEADER_BYTES or a payload over MAX_PAYLOAD_BYTES (limit_exceeded, naming the
     largest argument or attachment), a NaN or infinity (invalid_input, naming where it is).

@@ -251,7 +251,7 @@ def _oauth_routes(provider: OwnerOAuthProvider, auth: AuthSettings, urls: Urls) 
     # RFC 9728 puts the document at the path-inserted URL (the SDK serves that one); some
     # clients (Claude.ai among them) also try the root, so serve the same document there.
     prm = ProtectedResourceMetadata(
-        resource=auth.resource_server_url,  # type: ignore[arg-type]
+        resource=auth.resource_server_url,
         authorization_servers=[auth.issuer_url],
     )
     if urlparse(urls.resource_metadata).path != PRM_ROOT_PATH:

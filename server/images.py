@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import io
+from collections.abc import Sequence
 from pathlib import Path
 
 from PIL import Image, ImageDraw
@@ -13,7 +14,7 @@ from recipes.files import path_problem
 MAX_IMAGE_BYTES = 600_000
 
 
-def compose_sheet(pngs: list[bytes], labels: list[str], tile: int) -> bytes:
+def compose_sheet(pngs: Sequence[bytes], labels: Sequence[str], tile: int) -> bytes:
     """Tiles (each resized to tile x tile) in a 2-column grid with a label each, as PNG."""
     cols = 2
     rows = (len(pngs) + cols - 1) // cols

@@ -6,19 +6,20 @@ Blender installs into its extensions site-packages: `blender_bridge`, `recipes` 
 from our own pure-Python wheel; scipy, and pydantic with its dependencies (the bridge
 validates requests with the same pydantic contracts as the MCP server), for Blender's Python
 (numpy comes with Blender).
-Everything is imported inside register(), never at import time.
+Everything is imported inside register(), never at import time; the interface itself is
+`blender_bridge.ui`.
 """
 
 
 def register() -> None:
     """Register preferences, operators and the View3D > Sidebar > Procedural panel."""
-    from blender_bridge import gui
+    from blender_bridge import ui
 
-    gui.register(__package__)
+    ui.register(__package__)
 
 
 def unregister() -> None:
     """Stop the bridge if it runs and remove what register() added."""
-    from blender_bridge import gui
+    from blender_bridge import ui
 
-    gui.unregister()
+    ui.unregister()

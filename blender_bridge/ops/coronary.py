@@ -34,7 +34,7 @@ after the other, each checked:
    Circulation 86(1):232-246, 1992): LM 4.5 +/- 0.5 mm, proximal LAD 3.7 +/- 0.4 mm, proximal
    LCX 3.4 +/- 0.5 mm and proximal RCA 3.9 +/- 0.6 mm in right-dominant hearts. With n = 3,
    LAD 3.7 and LCX 3.4 mm give an LM of 4.48 mm: Murray's law reproduces the measured LM.
-6. Sweep and union (ops.graph.thick_graph): tubes along rotation-minimizing frames, junction
+6. Sweep and union (booleans.thick_graph): tubes along rotation-minimizing frames, junction
    spheres, one batched MANIFOLD union, checked closed manifold; the left tree (LM) and the
    right tree (RCA) are two closed shells of the one object unless their branches touch.
 """
@@ -47,24 +47,24 @@ from typing import Any
 import bpy
 import numpy as np
 from mathutils import Vector
-from scipy.interpolate import make_interp_spline
 from scipy.spatial import cKDTree
 
-from recipes import scatter
 from recipes.colonize import space_colonization
+from recipes.components import outer_shell
+from recipes.coronary import attractors_on, compact, prune_twigs, trunk_path
 from recipes.ellipsoid import ellipsoid
 from recipes.errors import InvalidInput
+from recipes.graph_readback import PARENT_ATTR
 from recipes.mesh import MeshArrays
 from recipes.murray import murray_radii, murray_residual
-from recipes.skeleton import tree_branches
 
 from .. import protocol
+from ..booleans import thick_graph
+from ..bvh import nearest_on_surface, surface_tree
 from ..contracts.coronary import CoronaryArgs
 from ..dispatch import OpError, Request, operation
 from ..meshes import create_object, mesh_object, read_mesh, write_point_attribute
-from ..scene import new_name, object_report
-from .cavity import component_volumes, face_components
-from .graph import PARENT_ATTR, mesh_of, nearest_on_surface, surface_tree, thick_graph
+from ..scene import mesh_of, new_name, object_report
 
 SOURCES = [
     "Dodge JT Jr, Brown BG, Bolson EL, Dodge HT. Lumen diameter of normal human coronary "
@@ -110,36 +110,6 @@ REFERENCE = {
 LM_REFERENCE_RADIUS = 0.00225  # Dodge 1992: LM 4.5 mm diameter
 
 
-def outer_shell(mesh: MeshArrays, field: str) -> MeshArrays:
-    """The face component of largest enclosed |volume| (a heart's outer surface, not its
-    cavity walls), oriented outward."""
-    comp, n = face_components(mesh)
-    vol = component_volumes(mesh, comp, n)
-    best = int(np.argmax(np.abs(vol)))
-    if abs(vol[best]) <= 0:
-        raise InvalidInput(field, "encloses no volume: the heart must be a closed surface")
-    keep = comp == best
-    sizes = mesh.face_sizes[keep]
-    starts = mesh.face_starts[keep]
-    corners = np.concatenate(
-        [mesh.corner_verts[s : s + k] for s, k in zip(starts.tolist(), sizes.tolist())]
-    )
-    used, cv = np.unique(corners, return_inverse=True)
-    cv = cv.ravel()
-    if vol[best] < 0:  # inward-wound: reverse every face
-        parts, off = [], 0
-        for k in sizes.tolist():
-            parts.append(cv[off : off + k][::-1])
-            off += k
-        cv = np.concatenate(parts)
-    return MeshArrays(
-        vertices=mesh.vertices[used],
-        corner_verts=cv,
-        face_starts=np.cumsum(sizes) - sizes,
-        face_sizes=sizes,
-    )
-
-
 class Surface:
     """Nearest points, rays and the heart frame over the outer shell."""
 
@@ -177,78 +147,6 @@ class Surface:
                 f"{azimuth_deg:g} deg: is the heart upright (apex down, base up)?",
             )
         return np.array(hit[0])
-
-
-def trunk_path(
-    surf: Surface, waypoints: list[np.ndarray], step: float, start: np.ndarray | None = None
-) -> np.ndarray:
-    """A smooth surface path through waypoints: spline (chord length), resampled every step,
-    projected onto the offset surface, resampled and projected once more."""
-    pts = np.array(([start] if start is not None else []) + waypoints)
-    keep = np.r_[True, np.linalg.norm(np.diff(pts, axis=0), axis=1) > 1e-9]
-    pts = pts[keep]
-    s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(pts, axis=0), axis=1))])
-    spl = make_interp_spline(s, pts, k=min(3, len(pts) - 1))
-    dense = surf.project(spl(np.linspace(0.0, s[-1], max(8, int(4 * s[-1] / step)))))
-    for _ in range(2):
-        arc = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(dense, axis=0), axis=1))])
-        count = max(2, round(arc[-1] / step) + 1)
-        t = np.linspace(0.0, arc[-1], count)
-        dense = surf.project(np.stack([np.interp(t, arc, dense[:, c]) for c in range(3)], 1))
-    return dense
-
-
-def attractors_on(surf: Surface, count: int, seed: int, max_h: float) -> np.ndarray:
-    """count area-uniform points of the surface below height fraction max_h, offset out."""
-    mesh = surf.mesh
-    tris, face = scatter.fan_triangles(mesh)
-    v = mesh.vertices.astype(np.float64)
-    a, b, c = v[tris[:, 0]], v[tris[:, 1]], v[tris[:, 2]]
-    cross = np.cross(b - a, c - a)
-    normal = cross / np.maximum(np.linalg.norm(cross, axis=1, keepdims=True), 1e-300)
-    z_max = surf.z(max_h)
-    out: list[np.ndarray] = []
-    got, k, tries = 0, max(64, 2 * count), 0
-    while got < count and tries < 8:
-        pts, fidx = scatter.on_surface(mesh, k, seed + tries, return_faces=True)
-        # The face's first fan triangle gives its normal (exact for planar faces; a
-        # millimetre offset needs no more).
-        first = np.searchsorted(face, fidx)
-        below = pts[:, 2] < z_max
-        out.append(pts[below] + surf.offset * normal[first[below]])
-        got += int(below.sum())
-        tries += 1
-    pts = np.concatenate(out)[:count]
-    if len(pts) < 10:
-        raise InvalidInput(
-            "attractor_max_height", f"leaves {len(pts)} attractors on the surface; raise it"
-        )
-    return pts
-
-
-def prune_twigs(nodes: np.ndarray, parent: np.ndarray, n_fixed: int, min_len: float) -> np.ndarray:
-    """Mask of the nodes kept when every terminal branch (a chain from a fork or a trunk node
-    to a leaf) shorter than min_len is cut off; the first n_fixed nodes (trunks) stay."""
-    keep = np.ones(len(nodes), bool)
-    if min_len <= 0 or len(nodes) == n_fixed:
-        return keep
-    kids = np.bincount(parent[parent >= 0], minlength=len(nodes))
-    for br in tree_branches(nodes, parent):
-        c = br.nodes
-        if len(c) < 2 or kids[c[-1]] != 0 or (c[1:] < n_fixed).any():
-            continue
-        if br.length < min_len:
-            keep[c[1:]] = False
-    return keep
-
-
-def compact(
-    nodes: np.ndarray, parent: np.ndarray, keep: np.ndarray
-) -> tuple[np.ndarray, np.ndarray]:
-    """The kept nodes and their parent links renumbered (a kept node's parent is kept)."""
-    new = np.cumsum(keep) - 1
-    p = parent[keep]
-    return nodes[keep], np.where(p >= 0, new[np.maximum(p, 0)], -1)
 
 
 def _stand_in(req: Request) -> bpy.types.Object:
@@ -296,7 +194,10 @@ def build_coronary_tree(req: Request) -> dict[str, Any]:
         )
     else:
         heart_obj = mesh_of(a.heart, "heart", need_faces=True)
-        shell = outer_shell(read_mesh(heart_obj), "heart")
+        outer = outer_shell(read_mesh(heart_obj))
+        if outer is None:
+            raise InvalidInput("heart", "encloses no volume: the heart must be a closed surface")
+        shell = outer
         heart_desc = f"the outer surface of {heart_obj.name!r}"
     surf = Surface(shell, a.surface_offset)
     if not 0.03 <= surf.height <= 0.5:
@@ -305,17 +206,20 @@ def build_coronary_tree(req: Request) -> dict[str, Any]:
         )
 
     # 2. Attractors; 3. trunks (the LCX starts one step after the bifurcation).
-    att = attractors_on(surf, a.attractor_count, a.attractor_seed, a.attractor_max_height)
+    att = attractors_on(
+        surf.mesh, a.attractor_count, a.attractor_seed, surf.z(a.attractor_max_height),
+        surf.offset,
+    )  # fmt: skip
     lm_guess = trunk_path(
-        surf, [surf.waypoint(*LM_TOWARD, "heart")], step, surf.waypoint(*LM_OSTIUM, "heart")
+        surf.project, [surf.waypoint(*LM_TOWARD, "heart")], step, surf.waypoint(*LM_OSTIUM, "heart")
     )
     arc = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(lm_guess, axis=0), axis=1))])
     lm = lm_guess[: max(2, int(np.searchsorted(arc, a.lm_length)) + 1)]
     bif = lm[-1]
 
     def path(key: str, start: np.ndarray | None) -> np.ndarray:
-        return trunk_path(surf, [surf.waypoint(az, h, "heart") for az, h in TRUNKS[key]], step,
-                          start)  # fmt: skip
+        way = [surf.waypoint(az, h, "heart") for az, h in TRUNKS[key]]
+        return trunk_path(surf.project, way, step, start)
 
     trunks = {"LAD": path("LAD", bif), "LCX": path("LCX", bif)[1:], "RCA": path("RCA", None)}
     order = ("LAD", "LCX", "RCA")
@@ -332,11 +236,16 @@ def build_coronary_tree(req: Request) -> dict[str, Any]:
     att_left = att[~np.isfinite(near)]
     if len(att_left) == 0:
         raise InvalidInput("kill_distance", "removes every attractor next to the trunks")
+
+    def progress(it: int, total: int, n: int) -> bool:
+        req.progress(it, total, f"side branches: {n:,} nodes")  # raises on a cancel
+        return True  # go on
+
     res = space_colonization(
         att_left, roots[sprouts], directions=(0.0, 0.0, -1.0), step=step,
         influence_radius=di, kill_distance=dk, max_iterations=a.max_iterations, max_nodes=cap,
         trunk_steps=0,
-        progress=lambda it, total, n: req.progress(it, total, f"side branches: {n:,} nodes"),
+        progress=progress,
     )  # fmt: skip
     n_s = len(sprouts)
     to_full = np.concatenate([sprouts, n_trunk + np.arange(len(res.nodes) - n_s)])

@@ -22,9 +22,9 @@ from recipes.errors import InvalidInput, LimitExceeded
 from .. import protocol
 from ..contracts.scene import RebuildArgs
 from ..dispatch import REGISTRY, OpError, Request, operation, prepare
+from ..in_place import swap_mesh
 from ..meshes import get_recipe, set_recipe
 from ..scene import object_named, object_report
-from .surface import swap_mesh
 
 #: Operations whose recipe must never be re-run by an edit.
 NOT_REBUILDABLE = frozenset({"edit_object", "execute_code"})
@@ -70,7 +70,7 @@ def edit_object(req: Request) -> dict[str, Any]:
         )
     tool = recipe.get("tool")
     op = REGISTRY.get(tool) if isinstance(tool, str) else None
-    if op is None or not op.mutating or tool in NOT_REBUILDABLE:
+    if not isinstance(tool, str) or op is None or not op.mutating or tool in NOT_REBUILDABLE:
         raise OpError(
             protocol.INVALID_INPUT,
             f"{obj.name!r} was made by {tool!r}, which this bridge cannot re-run",

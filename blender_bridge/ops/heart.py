@@ -4,12 +4,12 @@ Order (the catalogue's REGOLE QUALITÀ 2: mesh base -> SubSurf (apply) -> Boolea
 
 1. the shell: recipes.loft.build_shell through recipes.heart.HEART_SHELL_PROFILE (metres,
    unit=1, closed and capped), z from the apex (0) to the base (height);
-2. Catmull-Clark subdivision applied (ops.surface.subdivided_mesh) BEFORE any boolean;
+2. Catmull-Clark subdivision applied (in_place.subdivided_mesh) BEFORE any boolean;
 3. the chambers' placement checked on that subdivided shell (recipes.heart.chambers_inside:
    inside by winding number, wall = distance to the outer surface; chamber_overlaps: septa):
    with strict, a chamber that breaks through the outer wall or two chambers that meet are
    refused before anything is carved;
-4. the four chambers (LV, RV, LA, RA) carved one after the other as cavities (ops.cavity.carve:
+4. the four chambers (LV, RV, LA, RA) carved one after the other as cavities (booleans.carve:
    each checked, bp_cavity ids 1..4 in that order), the endocardium material carried onto
    their walls;
 5. the result must be ONE watertight object with 1 + 4 closed shells (the outer surface and
@@ -39,22 +39,17 @@ from recipes.loft import build_shell
 from recipes.measure import mesh_stats
 from recipes.mesh import MeshArrays
 from recipes.meshops import triangulate
+from recipes.subdivision import subdivision_cap
 
 from .. import protocol
+from ..booleans import carve, cavity_ids, ellipsoid_cutter
 from ..contracts.cavity import rgba
 from ..contracts.heart import BuildHeartArgs
 from ..dispatch import OpError, Request, operation
+from ..in_place import subdivided_mesh, swap_mesh
 from ..materials import ensure_material, material_names
-from ..meshes import create_object, mesh_arrays
-from ..scene import new_name
-from .cavity import (
-    _remove_object_and_mesh,
-    carve,
-    cavity_ids,
-    ellipsoid_cutter,
-    material_indices,
-)
-from .surface import subdivided_mesh, subdivision_cap, swap_mesh
+from ..meshes import create_object, material_indices, mesh_arrays
+from ..scene import new_name, remove_object_and_mesh
 
 SOURCES = [
     "Lang RM et al., Recommendations for Cardiac Chamber Quantification by Echocardiography "
@@ -104,6 +99,13 @@ def chamber_walls(
             "volume_ml": ch.volume() * 1e6,
         }
     return out
+
+
+def _rgba_list(color: object) -> list[float]:
+    """A recipes.heart.MATERIALS colour (an RGBA tuple; that dict types its values as object)
+    as a list."""
+    assert isinstance(color, tuple)
+    return list(color)
 
 
 def _field(name: str, key: str = "center") -> str:
@@ -178,7 +180,7 @@ def build_heart(req: Request) -> dict[str, Any]:
                 cur, IDENTITY, cutter, solver, endo, 0.02, _field(nm), smooth, before=st
             )
         finally:
-            _remove_object_and_mesh(cutter)
+            remove_object_and_mesh(cutter)
         bpy.data.meshes.remove(cur)
         cur = new
         reports[nm] = rep
@@ -239,7 +241,7 @@ def build_heart(req: Request) -> dict[str, Any]:
             "myocardium": int((mi == 0).sum()),
             "endocardium": int((mi == 1).sum()),
         },
-        "material_colors": {k: list(v["color"]) for k, v in MATERIALS.items()},
+        "material_colors": {k: _rgba_list(v["color"]) for k, v in MATERIALS.items()},
         "cavity_walls_on_endocardium": walls_on_endo,
         "warnings": warnings,
         "sources": SOURCES,

@@ -29,20 +29,20 @@ from mathutils import Matrix
 from recipes import checks, sections
 from recipes.errors import InvalidInput
 from recipes.frames import Frames, rotation_minimizing_frames
+from recipes.grown_paths import frames_summary, start_matrix, waypoint_turns
 from recipes.helix import HELIX_PRESETS, base_pair_rungs, helix_model, helix_strands
 from recipes.loft import HEART_PROFILE, HEART_SOURCE, build_shell
 from recipes.mesh import MeshArrays
 from recipes.paths import path_stats
 from recipes.presets import coronary_lad, dna_three_lines
 from recipes.propagate import (
-    any_perpendicular,
     constant_step_helix,
     noise_angles,
     propagate,
 )
 from recipes.tropism import grow_tropism
 from recipes.vertebrae import LUMBAR_PRESET, vertebral_chain
-from recipes.waypoints import bend_radius, state_machine_path
+from recipes.waypoints import state_machine_path
 
 from ..contracts.kinematic import (
     BuildHelixArgs,
@@ -79,33 +79,6 @@ def path_report(obj: bpy.types.Object | None, points: np.ndarray, closed: bool) 
         "type": "CURVE",
         "closed": bool(closed),
         "stats": path_stats(points, closed),
-    }
-
-
-def frames_summary(frames: Frames) -> dict[str, Any]:
-    """What an agent needs of a frame chain: its ends and how orthonormal it is."""
-    t, n, b = frames.tangents, frames.normals, frames.binormals
-    err = max(
-        float(np.abs(np.einsum("ij,ij->i", t, n)).max()),
-        float(np.abs(np.einsum("ij,ij->i", t, b)).max()),
-        float(np.abs(np.einsum("ij,ij->i", n, b)).max()),
-        float(np.abs(np.linalg.norm(t, axis=1) - 1.0).max()),
-        float(np.abs(np.linalg.norm(n, axis=1) - 1.0).max()),
-    )
-
-    def frame(i: int) -> dict[str, list[float]]:
-        return {
-            "position": frames.points[i].tolist(),
-            "tangent": t[i].tolist(),
-            "normal": n[i].tolist(),
-            "binormal": b[i].tolist(),
-        }
-
-    return {
-        "count": len(frames.points),
-        "first": frame(0),
-        "last": frame(-1),
-        "max_orthonormality_error": err,
     }
 
 
@@ -277,22 +250,6 @@ def build_helix_op(req: Request) -> dict[str, Any]:
 # -- grow_path ---------------------------------------------------------------------------------
 
 
-def _start_matrix(start: np.ndarray, direction: np.ndarray, normal: Any) -> np.ndarray:
-    """Rigid 4x4 with columns X = normal (projected), Y = Z x X, Z = direction, at start."""
-    z = direction / np.linalg.norm(direction)
-    if normal is None:
-        x = any_perpendicular(z[None, :])[0]
-    else:
-        x = np.asarray(normal, dtype=np.float64)
-        x = x - float(np.dot(x, z)) * z
-        if float(np.linalg.norm(x)) < 1e-9:
-            raise InvalidInput("initial_normal", "must not be parallel to direction")
-    x = x / np.linalg.norm(x)
-    m = np.eye(4)
-    m[:3, 0], m[:3, 1], m[:3, 2], m[:3, 3] = x, np.cross(z, x), z, start
-    return m
-
-
 def _angles(a: GrowPathArgs, key: str, seed_offset: int) -> np.ndarray:
     """Per-step angles (radians): the table or the constant (degrees), plus the noise."""
     value = getattr(a, f"{key}_deg")
@@ -311,7 +268,7 @@ def _grow_propagate(a: GrowPathArgs, start: np.ndarray, direction: np.ndarray) -
     d = a.step_length
     alpha = _angles(a, "alpha", 0)
     beta = _angles(a, "beta", 1)
-    m0 = _start_matrix(start, direction, a.initial_normal)
+    m0 = start_matrix(start, direction, a.initial_normal)
     prop = propagate(a.steps, d, alpha, beta, start=m0)
     mats = prop.matrices
     frames = Frames(
@@ -325,12 +282,14 @@ def _grow_propagate(a: GrowPathArgs, start: np.ndarray, direction: np.ndarray) -
     constant = not tables and not a.noise_amplitude_deg
     if constant:
         h = constant_step_helix(float(alpha[0]), float(beta[0]), d)
+        pitch, turn = h["pitch"], h["angle_per_step"]
+        assert isinstance(pitch, float) and isinstance(turn, float)  # typed object there
         r0, t0 = m0[:3, :3], m0[:3, 3]
         closed_form = {
             "radius": h["radius"],
-            "pitch": h["pitch"] if math.isfinite(h["pitch"]) else None,
+            "pitch": pitch if math.isfinite(pitch) else None,
             "rise_per_step": h["rise_per_step"],
-            "angle_per_step_deg": math.degrees(h["angle_per_step"]),
+            "angle_per_step_deg": math.degrees(turn),
             "axis": (r0 @ h["axis"]).tolist(),
             "axis_point": (r0 @ h["axis_point"] + t0).tolist(),
         }
@@ -364,22 +323,7 @@ def _grow_waypoints(a: GrowPathArgs, start: np.ndarray, direction: np.ndarray) -
         initial_normal=a.initial_normal,
     )
     # The turns, replayed from the directions (the contract refused zero vectors).
-    turns = []
-    current = direction / np.linalg.norm(direction)
-    for w in wps:
-        target = np.asarray(w["direction"], dtype=np.float64)
-        target = target / np.linalg.norm(target)
-        nf = int(w.get("fillet_steps", nf0))
-        ang = math.acos(max(-1.0, min(1.0, float(np.dot(current, target)))))
-        turns.append(
-            {
-                "angle_deg": math.degrees(ang),
-                "fillet_steps": nf,
-                "bend_radius": bend_radius(d, nf, ang) if ang > 0 else None,
-                "bend_radius_approx": d * nf / ang if ang > 0 else None,
-            }
-        )
-        current = target
+    turns = waypoint_turns(direction, wps, d, nf0)
     return {"frames": frames, "turns": turns}
 
 
@@ -392,6 +336,7 @@ def grow_path_op(req: Request) -> dict[str, Any]:
     a: GrowPathArgs = req.params
     start = np.asarray(a.start, dtype=np.float64)
     direction = np.asarray(a.direction, dtype=np.float64)
+    assert a.mode is not None  # the contract's validator chose one
     grown = GROWERS[a.mode](a, start, direction)
     frames: Frames = grown["frames"]
     pts = frames.points

@@ -1,6 +1,6 @@
 """render_views: real renders of chosen objects from automatically framed cameras.
 
-Headless Blender cannot do viewport renders (FACTS.md: render.opengl and GPUOffScreen fail in
+Headless Blender cannot do viewport renders (docs/facts.md: render.opengl and GPUOffScreen fail in
 background mode), so a preview is a real render to a temporary PNG that is read back and sent
 as an attachment. The render happens in a temporary scene that links only the chosen objects
 and owns its camera, lights and world: the user's scene is not touched, and everything
@@ -9,15 +9,16 @@ temporary is removed afterwards, also when the render fails.
 
 from __future__ import annotations
 
-import math
 import re
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
 from typing import Any
 
 import bpy
 import numpy as np
 from mathutils import Matrix
+
+from recipes.cameras import PERSPECTIVE_FOV, frame_view, look_at
 
 from .. import protocol
 from ..contracts.render import RenderViewsArgs
@@ -26,15 +27,7 @@ from ..dispatch import OpError, Request, operation
 from ..scene import objects_named
 from ..tempfiles import written_bytes
 
-# Where each view's camera sits, as a direction from the target's centre, and its up vector.
-VIEWS: dict[str, tuple[tuple[float, float, float], tuple[float, float, float], bool]] = {
-    "front": ((0.0, -1.0, 0.0), (0.0, 0.0, 1.0), True),
-    "side": ((1.0, 0.0, 0.0), (0.0, 0.0, 1.0), True),
-    "top": ((0.0, 0.0, 1.0), (0.0, 1.0, 0.0), True),
-    "three_quarter": ((1.0, -1.0, 0.8), (0.0, 0.0, 1.0), False),
-}
 ENGINES = {"workbench": "BLENDER_WORKBENCH", "cycles": "CYCLES"}
-PERSPECTIVE_FOV = math.radians(40.0)
 
 
 def _bounds(objs: list[bpy.types.Object]) -> tuple[np.ndarray, float]:
@@ -52,42 +45,8 @@ def _bounds(objs: list[bpy.types.Object]) -> tuple[np.ndarray, float]:
 
 
 def camera_matrix(eye: np.ndarray, target: np.ndarray, up: np.ndarray) -> Matrix:
-    """World matrix of a camera at eye looking at target (cameras look down local -Z)."""
-    z = eye - target
-    z /= np.linalg.norm(z)
-    x = np.cross(up, z)
-    if np.linalg.norm(x) < 1e-9:
-        x = np.cross([0.0, 1.0, 0.0], z)
-    x /= np.linalg.norm(x)
-    y = np.cross(z, x)
-    m = np.eye(4)
-    m[:3, 0], m[:3, 1], m[:3, 2], m[:3, 3] = x, y, z, eye
-    return Matrix(m.tolist())
-
-
-def frame_view(view: str, centre: np.ndarray, radius: float) -> dict[str, Any]:
-    """Camera placement for a view so the bounding sphere fits with a small margin."""
-    direction, up, ortho = VIEWS[view]
-    d = np.array(direction, dtype=np.float64)
-    d /= np.linalg.norm(d)
-    margin = 1.08
-    if ortho:
-        dist = radius * 3.0
-        scale = 2.0 * radius * margin
-    else:
-        dist = radius * margin / math.sin(PERSPECTIVE_FOV / 2)
-        scale = None
-    eye = centre + d * dist
-    return {
-        "view": view,
-        "location": eye.tolist(),
-        "target": centre.tolist(),
-        "up": list(up),
-        "type": "ORTHO" if ortho else "PERSP",
-        "ortho_scale": scale,
-        "fov_deg": None if ortho else math.degrees(PERSPECTIVE_FOV),
-        "clip_end": dist + 2.5 * radius,
-    }
+    """World matrix of a camera at eye looking at target (recipes.cameras.look_at)."""
+    return Matrix(look_at(eye, target, up).tolist())
 
 
 def _params(req: Request) -> RenderViewsArgs:
@@ -116,7 +75,7 @@ def render_views(req: Request) -> dict[str, Any]:
     centre, radius = _bounds(objs)
     made: list[tuple[Any, Any]] = []  # (collection, datablock) to remove afterwards
     tmp = bpy.data.scenes.new("_bp_preview")
-    cameras = []
+    cameras: list[dict[str, Any]] = []
     try:
         for obj in objs:
             tmp.collection.objects.link(obj)
@@ -203,7 +162,7 @@ def _add_lights(scene: bpy.types.Scene, centre: np.ndarray, radius: float, made:
     )
 
 
-def _render_view(req: Request, scene: bpy.types.Scene, k: int, views: list[str]) -> bytes:
+def _render_view(req: Request, scene: bpy.types.Scene, k: int, views: Sequence[str]) -> bytes:
     """Render view k of views, with progress per view and per Cycles sample. The render itself
     cannot be stopped midway (channel.py): its progress says stoppable=False; a cancel is
     honoured before and after it."""

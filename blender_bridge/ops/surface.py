@@ -1,36 +1,28 @@
 """Surface operations: subdivide (Catmull-Clark), shade_smooth, differential_growth.
 
-Changing an object in place is atomic the same way everywhere in this module and in
-ops/cavity.py: the new geometry is computed into a *new* mesh datablock (a temporary object
-sharing the target's mesh gets the modifier, the evaluated result is baked with
-``bpy.data.meshes.new_from_object``: no operator, no active object needed, FACTS.md), it is
-measured and checked, and only then swapped into the target (:func:`swap_mesh`). A failure at
-any step leaves the target's mesh untouched, and the transaction's rollback removes the new
-datablocks.
-
-An object changed in place records the change: ``bp_recipe`` becomes the latest call (so
-edit_object refuses to re-run a builder and silently drop the change) and ``bp_history``
-keeps every call, the original builder's first (see :func:`record_change`).
+Changing an object in place is atomic the same way everywhere (blender_bridge.in_place): the
+new geometry is computed into a *new* mesh datablock, measured and checked, and only then
+swapped into the target; the change is recorded in ``bp_recipe`` and ``bp_history``. The
+counts of a subdivision are predicted exactly before it runs (recipes.subdivision); the
+growth presets and a mesh's one loop are recipes.growth_inputs'.
 """
 
 from __future__ import annotations
 
-import json
 import math
 import time
-from collections.abc import Callable
 from typing import Any
 
 import bpy
 import numpy as np
-from scipy.spatial import Delaunay
 
 from recipes.errors import InvalidInput, LimitExceeded
 from recipes.frames import rotation_minimizing_frames
 from recipes.growth import grow_curve, grow_surface
+from recipes.growth_inputs import circle_preset, curve_loop, disc_preset
 from recipes.measure import mesh_stats
 from recipes.mesh import MeshArrays
-from recipes.meshops import edge_topology, triangulate
+from recipes.subdivision import subdivision_cap
 from recipes.sweep import sweep
 
 from .. import protocol
@@ -41,143 +33,9 @@ from ..contracts.surface import (
     SubdivideArgs,
 )
 from ..dispatch import OpError, Request, operation
-from ..meshes import (
-    create_object,
-    get_recipe,
-    mesh_arrays,
-    read_curve_points,
-    read_mesh,
-    set_recipe,
-    write_mesh,
-)
+from ..in_place import mesh_target, record_change, subdivided_mesh, swap_mesh
+from ..meshes import create_object, mesh_arrays, read_curve_points, read_mesh, write_mesh
 from ..scene import new_name, object_named, object_report
-
-HISTORY_KEY = "bp_history"
-
-
-# ----------------------------------------------------------------------------- shared helpers
-
-
-def mesh_target(name: Any, field: str = "target", need_faces: bool = True) -> bpy.types.Object:
-    """The named mesh object, without modifiers (their result would sit on top of an in-place
-    change: apply or remove them first), with faces unless need_faces is False."""
-    obj = object_named(name, field)
-    if obj.type != "MESH":
-        raise OpError(protocol.INVALID_INPUT, f"{obj.name!r} is a {obj.type}, not a mesh", field)
-    if len(obj.modifiers):
-        mods = ", ".join(m.name for m in obj.modifiers)
-        raise OpError(
-            protocol.INVALID_INPUT,
-            f"{obj.name!r} has modifiers ({mods}); apply or remove them first (this tool changes "
-            "the mesh itself; use subdivide instead of a Subdivision modifier)",
-            field,
-        )
-    if need_faces and not len(obj.data.polygons):
-        raise OpError(protocol.INVALID_INPUT, f"{obj.name!r} has no faces", field)
-    return obj
-
-
-def world_arrays(me: bpy.types.Mesh, matrix: Any) -> MeshArrays:
-    """A mesh datablock's arrays in world space under matrix (4x4)."""
-    arrays = mesh_arrays(me)
-    m = np.array(matrix, dtype=np.float64)
-    if len(arrays.vertices) and not np.allclose(m, np.eye(4)):
-        v = arrays.vertices.astype(np.float64) @ m[:3, :3].T + m[:3, 3]
-        arrays.vertices = v.astype(np.float32)
-    return arrays
-
-
-def evaluated_copy(
-    me: bpy.types.Mesh, matrix: Any, setup: Callable[[bpy.types.Object], None]
-) -> bpy.types.Mesh:
-    """A new mesh: me evaluated with the modifiers setup() adds to a temporary object that
-    shares me (with the given world matrix). me itself is not changed."""
-    tmp = bpy.data.objects.new("_bp_eval", me)
-    try:
-        tmp.matrix_world = matrix
-        bpy.context.scene.collection.objects.link(tmp)
-        setup(tmp)
-        dg = bpy.context.evaluated_depsgraph_get()
-        dg.update()
-        return bpy.data.meshes.new_from_object(tmp.evaluated_get(dg))
-    finally:
-        bpy.data.objects.remove(tmp, do_unlink=True)
-
-
-def swap_mesh(obj: bpy.types.Object, new_me: bpy.types.Mesh) -> None:
-    """Put new_me into obj; the old mesh goes when nothing else uses it (its name passes on)."""
-    old = obj.data
-    obj.data = new_me
-    if old.users == 0:
-        name = old.name
-        bpy.data.meshes.remove(old)
-        new_me.name = name
-
-
-def record_change(obj: bpy.types.Object, req: Request) -> None:
-    """bp_recipe := this call; bp_history := every call that made and changed the object."""
-    raw = obj.get(HISTORY_KEY)
-    try:
-        history = json.loads(raw) if raw else []
-    except (TypeError, ValueError):
-        history = []
-    if not history:
-        first = get_recipe(obj)
-        if first is not None:
-            history.append(first)
-    history.append(req.recipe())
-    obj[HISTORY_KEY] = json.dumps(history, separators=(",", ":"))
-    set_recipe(obj, req.recipe())
-
-
-def predict_subdivision(mesh: MeshArrays, levels: int) -> dict[str, int]:
-    """Exact element counts after `levels` Catmull-Clark steps (Blender's Subdivision Surface).
-
-    Level 1: V + E + F vertices, every n-gon becomes n quads (F1 = corners), E1 = 2E + corners;
-    then quads only: V' = V + E + F, E' = 2E + 4F, F' = 4F. Loose edges are split too.
-    """
-    st = mesh_stats(mesh)
-    v, e, f, c = st["vertices"], st["edges"], mesh.n_faces, len(mesh.corner_verts)
-    for k in range(levels):
-        if k == 0:
-            v, e, f = v + e + f, 2 * e + c, c
-        else:
-            v, e, f = v + e + f, 2 * e + 4 * f, 4 * f
-    return {"vertices": v, "edges": e, "faces": f}
-
-
-def subdivided_mesh(me: bpy.types.Mesh, matrix: Any, levels: int) -> bpy.types.Mesh:
-    """A new mesh: me after `levels` Catmull-Clark steps.
-
-    The vertices are the Catmull-Clark points of that level (use_limit_surface off), not
-    pushed on to the limit surface: the textbook scheme, and measured (bpy 5.2.3, a 1,100-vertex
-    shell to 18,000 vertices) 0.06 s against 2.0 s with the limit surface, whose evaluator
-    setup costs ~2 s whatever the level. Same counts and topology either way.
-    """
-
-    def setup(tmp: bpy.types.Object) -> None:
-        mod = tmp.modifiers.new("bp_subsurf", "SUBSURF")
-        mod.subdivision_type = "CATMULL_CLARK"
-        mod.levels = levels
-        mod.render_levels = levels
-        mod.use_limit_surface = False
-
-    return evaluated_copy(me, matrix, setup)
-
-
-def subdivision_cap(
-    mesh: MeshArrays, levels: int, cap: int, field: str = "levels"
-) -> dict[str, int]:
-    """The predicted counts; refuses (before anything is computed) when over the vertex cap."""
-    pred = predict_subdivision(mesh, levels)
-    if pred["vertices"] > cap:
-        raise LimitExceeded(
-            field,
-            f"{levels} level(s) would make {pred['vertices']:,} vertices, over the cap of "
-            f"{cap:,} (lower levels or raise max_vertices)",
-        )
-    return pred
-
 
 # ----------------------------------------------------------------------------- subdivide
 
@@ -239,67 +97,6 @@ def shade_smooth(req: Request) -> dict[str, Any]:
 # ----------------------------------------------------------------------------- growth
 
 
-def disc_preset(radius: float, rings: int, seed: int) -> MeshArrays:
-    """A triangulated disc in the XY plane (normal +Z): centre + rings of 6i points, jittered
-    (a regular mesh gives zero growth force, FACTS.md), Delaunay-triangulated."""
-    rng = np.random.default_rng(seed)
-    pts = [np.zeros((1, 2))]
-    h = radius / rings
-    for i in range(1, rings + 1):
-        m = 6 * i
-        t = 2 * np.pi * (np.arange(m) + rng.uniform(-0.15, 0.15, m) * (i < rings)) / m
-        r = h * i + (rng.uniform(-0.12, 0.12, m) * h if i < rings else 0.0)
-        pts.append(np.c_[r * np.cos(t), r * np.sin(t)])
-    P = np.concatenate(pts)
-    tri = Delaunay(P).simplices.astype(np.int64)
-    a, b, c = P[tri[:, 0]], P[tri[:, 1]], P[tri[:, 2]]
-    cw = (b - a)[:, 0] * (c - a)[:, 1] - (b - a)[:, 1] * (c - a)[:, 0] < 0
-    tri[cw] = tri[cw][:, [0, 2, 1]]
-    return MeshArrays.from_faces(np.c_[P, np.zeros(len(P))], tri)
-
-
-def circle_preset(radius: float, points: int, seed: int) -> np.ndarray:
-    """A closed jittered circle (m, 3) in the XY plane."""
-    rng = np.random.default_rng(seed)
-    t = 2 * np.pi * (np.arange(points) + rng.uniform(-0.2, 0.2, points)) / points
-    r = radius * (1.0 + rng.uniform(-0.02, 0.02, points))
-    return np.c_[r * np.cos(t), r * np.sin(t), np.zeros(points)]
-
-
-def curve_loop(mesh: MeshArrays, field: str) -> np.ndarray:
-    """The one closed loop of a mesh: its wire edges, or else its faces' boundary; (m, 3) in
-    order. Refuses anything that is not exactly one simple closed loop."""
-    E = mesh.edges.astype(np.int64)
-    if mesh.n_faces:
-        F, _ = triangulate(mesh)
-        Ef, _, count = edge_topology(F, mesh.n_vertices)
-        E = Ef[count == 1]
-        if not len(E):
-            raise InvalidInput(field, "the surface is closed: no boundary loop to grow as a curve")
-    if len(E) < 3:
-        raise InvalidInput(field, "needs a closed loop of at least 3 edges")
-    used = np.unique(E)
-    deg = np.bincount(E.ravel(), minlength=mesh.n_vertices)[used]
-    if (deg != 2).any():
-        raise InvalidInput(field, "is not one simple closed loop (a vertex joins != 2 edges)")
-    nbr: dict[int, list[int]] = {}
-    for u, v in E.tolist():
-        nbr.setdefault(u, []).append(v)
-        nbr.setdefault(v, []).append(u)
-    start = int(E[0, 0])
-    order, prev, cur = [start], -1, start
-    while True:
-        a, b = nbr[cur]
-        nxt = a if a != prev else b
-        if nxt == start:
-            break
-        order.append(nxt)
-        prev, cur = cur, nxt
-    if len(order) != len(used):
-        raise InvalidInput(field, f"holds {len(used)} loop vertices in several loops; needs one")
-    return mesh.vertices[np.array(order)].astype(np.float64)
-
-
 def group_weights(obj: bpy.types.Object, group: str, field: str) -> np.ndarray:
     """Per-vertex weights from a vertex group (vertices not in it: 0, i.e. frozen)."""
     vg = obj.vertex_groups.get(group)
@@ -341,7 +138,7 @@ def differential_growth(req: Request) -> dict[str, Any]:
         arrays = read_mesh(obj, evaluated=False)
         if a.weights_group is not None:
             weights = group_weights(obj, a.weights_group, "weights_group")
-    kw = {
+    kw: dict[str, Any] = {  # grow_surface / grow_curve keywords (ints, floats, arrays)
         "iterations": a.iterations,
         "growth_rate": a.growth_rate,
         "rest_length": a.rest_length,

@@ -28,11 +28,6 @@ def curve_spine(name: str, field: str = "spine_object") -> np.ndarray:
     return checks.points(pts, field, min_count=2)
 
 
-def max_vertices(req: Request) -> int:
-    """The call's vertex cap (Request.vertex_cap)."""
-    return req.vertex_cap
-
-
 @operation("build_vessel", mutating=True, args=BuildVesselArgs)
 def build_vessel(req: Request) -> dict[str, Any]:
     """Sweep a circle or a custom section along the spine with rotation-minimizing frames.
@@ -48,6 +43,7 @@ def build_vessel(req: Request) -> dict[str, Any]:
                 "radii", f"needs one value per spine point ({len(pts)}), got {len(a.radii)}"
             )
     else:
+        assert a.spine is not None  # the contract gives spine or spine_object
         pts = a.spine
     section = (
         sections.polygon(a.section, "section")

@@ -69,18 +69,21 @@ class ToolEnv:
         op: str,
         args: BaseModel | dict[str, Any] | None = None,
         attachments: dict[str, Any] | None = None,
+        timeout: float | None = None,
     ) -> tuple[dict[str, Any], dict[str, Any]]:
         """A bridge call under this tool's time limit (its default, capped by BP_CALL_TIMEOUT),
         with the bridge's progress passed on and the client's cancellation passed down.
 
         A contract instance travels in wire form: its arrays as binary attachments, never as
-        JSON rows in the 1 MiB header."""
+        JSON rows in the 1 MiB header. timeout: this call's own limit instead of the tool's
+        (never above BP_CALL_TIMEOUT)."""
         live = self.ctx is not None
         if isinstance(args, BaseModel):
             attachments = dict(attachments or {})
             args = wire_args(args, attachments)
         return self.bridge.call(
-            op, args, attachments, timeout=self.timeout,
+            op, args, attachments,
+            timeout=self.timeout if timeout is None else min(timeout, self.settings.call_timeout),
             on_progress=self._bridge_progress if live else None,
             cancelled=self.cancelled if live else None, retry=self.retry,
         )  # fmt: skip

@@ -109,12 +109,11 @@ def edit_object(env: ToolEnv, args: EditObjectArgs) -> Output:
     rebuild = RebuildArgs(
         name=args.name, args=new_args, changed=sorted(args.changes), base_args=recipe.get("args")
     )
-    res, _ = env.bridge.call(
-        "edit_object",
-        rebuild.model_dump(mode="json"),
-        attachments,
-        # The rebuild takes as long as the original tool may (a growth can run for minutes).
-        timeout=min(max(spec.timeout, env.timeout or 0.0), env.settings.call_timeout),
+    # Through the same path as every call: the rebuild's progress moves this call's bar from
+    # step 2 toward 3, and cancelling the edit stops the rebuild. It may take as long as the
+    # original tool may (a growth can run for minutes).
+    res, _ = env.call(
+        "edit_object", rebuild, attachments, timeout=max(spec.timeout, env.timeout or 0.0)
     )
     env.progress(3, steps, "done")
     # The changed values as the new recipe records them: a large array as its file reference.

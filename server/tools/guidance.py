@@ -1,11 +1,13 @@
 """suggest_technique: which technique and tools fit a modeling request (catalogue keywords).
 
 The request's words (English or Italian) are matched against each technique's keywords from
-the catalogue's "ANALISI RICHIESTA" table (server/techniques.py); the result ranks techniques
-with the keywords that matched, the tools to call and a ready example call. Whether a tool can
-be called is read from the server's registered tool list at call time: a tool being built but
-not registered yet is "planned", and a `fallback` built from registered tools is offered where
-the catalogue has one. With no match, the catalogue's opening questions come back instead.
+the catalogue's "ANALISI RICHIESTA" table (one data file per technique,
+server/catalogue/techniques/<slug>.toml; matching in server/ranking.py); the result ranks
+techniques with the keywords that matched, the tools to call and a ready example call. Whether
+a tool can be called is read from the server's registered tool list at call time: a tool being
+built but not registered yet is "planned", and a `fallback` built from registered tools is
+offered where the catalogue has one. With no match, the catalogue's opening questions come back
+instead.
 """
 
 from __future__ import annotations

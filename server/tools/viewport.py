@@ -48,7 +48,8 @@ def viewport_screenshot(env: ToolEnv, args: ViewportScreenshotArgs) -> Output:
     scale = args.max_size / max(im.width, im.height)
     if scale < 1:
         im = im.resize(
-            (max(round(im.width * scale), 1), max(round(im.height * scale), 1)), Image.LANCZOS
+            (max(round(im.width * scale), 1), max(round(im.height * scale), 1)),
+            Image.Resampling.LANCZOS,
         )
     png = fit(to_png(im))
     w, h = Image.open(io.BytesIO(png)).size

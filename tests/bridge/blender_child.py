@@ -94,23 +94,25 @@ def timer_scenario(out: dict[str, Any]) -> None:
     """The checkout's TimerHost: auth, garbage, partial and pipelined frames, hook, undo."""
     import bpy
 
-    from blender_bridge import dispatch, gui, protocol
+    from blender_bridge import dispatch, protocol, timer_host
     from server.bridge_client import BridgeClient, BridgeError
 
     bpy.ops.wm.read_factory_settings(use_empty=True)
     # The interface always has a first undo step; module mode starts without one.
     bpy.ops.ed.undo_push(message="initial")
     dispatch.load_operations()
-    gui.HANDSHAKE_TIMEOUT = 0.5  # the silent-client check below need not wait 10 s
+    timer_host.HANDSHAKE_TIMEOUT = 0.5  # the silent-client check below need not wait 10 s
     hooks: list[str] = []
 
     def hook(name: str) -> None:
         hooks.append(name)
-        gui.push_undo_step(name)
+        timer_host.push_undo_step(name)
 
     token = "t0ken-for-the-timer-test"
     out_dir = Path(os.environ.get("BP_TEST_OUT", ".")).resolve()
-    host = gui.TimerHost(token, dispatch.Settings(out_dir=out_dir), port=0, after_mutation=hook)
+    host = timer_host.TimerHost(
+        token, dispatch.Settings(out_dir=out_dir), port=0, after_mutation=hook
+    )
     port = host.port
 
     def hello_bytes() -> bytes:
@@ -241,7 +243,7 @@ def timer_scenario(out: dict[str, Any]) -> None:
 
     def progress_and_cancel() -> dict[str, Any]:
         # The timer host has no thread of its own: the operation itself writes its progress
-        # frames and reads the cancel frame between iterations (gui.ConnChannel).
+        # frames and reads the cancel frame between iterations (timer_host.ConnChannel).
         c = BridgeClient("127.0.0.1", port, token)
         frames: list[dict[str, Any]] = []
         c.call("differential_growth", {"preset": "disc", "iterations": 60, "name": "Grown"},
@@ -317,12 +319,13 @@ def extension_scenario(out: dict[str, Any], zip_path: str) -> None:
     import blender_bridge
     import recipes
     import recipes.frames
-    from blender_bridge import gui
+    from blender_bridge import timer_host, ui
+    from blender_bridge.ui import lifecycle, state
     from server.bridge_client import BridgeClient
 
     out["from_extension"] = {
         m.__name__: Path(m.__file__).resolve().is_relative_to(site)
-        for m in (blender_bridge, recipes, scipy, gui)
+        for m in (blender_bridge, recipes, scipy, timer_host, ui)
     }
     out["numpy"] = numpy.__version__
     out["scipy"] = scipy.__version__
@@ -333,12 +336,14 @@ def extension_scenario(out: dict[str, Any], zip_path: str) -> None:
     prefs = bpy.context.preferences.addons[PACKAGE].preferences
     prefs.port = 0  # any free port: a fixed one could be taken on a CI machine
     out["start"] = sorted(bpy.ops.procedural.bridge_start())
-    host = gui.current_host()
+    host = lifecycle.current_host()
     out["timer_registered"] = host.timer_registered()
-    token = gui.load_token()
-    token_file = Path(bpy.utils.extension_path_user(PACKAGE)) / gui.TOKEN_FILE
+    token = state.load_token()
+    token_file = Path(bpy.utils.extension_path_user(PACKAGE)) / state.TOKEN_FILE
     out["token_file_mode"] = oct(token_file.stat().st_mode & 0o777)
-    out["token_in_settings"] = token in gui.mcp_settings() and str(host.port) in gui.mcp_settings()
+    out["token_in_settings"] = (
+        token in lifecycle.mcp_settings() and str(host.port) in lifecycle.mcp_settings()
+    )
 
     def client() -> dict[str, Any]:
         c = BridgeClient("127.0.0.1", host.port, token)
@@ -353,24 +358,24 @@ def extension_scenario(out: dict[str, Any], zip_path: str) -> None:
     # Opening another file keeps the bridge: its timer is persistent.
     bpy.ops.wm.read_homefile(use_empty=True)
     out["after_new_file"] = {
-        "same_host": gui.current_host() is host,
+        "same_host": lifecycle.current_host() is host,
         "timer_registered": host.timer_registered(),
         "ping": drive(
             host, lambda: BridgeClient("127.0.0.1", host.port, token).call("ping")[0]["pong"]
         ),
     }
     bpy.ops.procedural.bridge_stop()
-    out["stopped"] = gui.current_host() is None
+    out["stopped"] = lifecycle.current_host() is None
 
     # "Start with Blender": the load_post handler (and the startup timer) start it.
     prefs.start_with_blender = True
-    gui._on_load_post()
-    started = gui.current_host()
+    lifecycle.on_load_post()
+    started = lifecycle.current_host()
     out["autostarted"] = started is not None and started.running and started.timer_registered()
     prefs.start_with_blender = False
     bpy.ops.preferences.addon_disable(module=PACKAGE)
     out["panel_after_disable"] = hasattr(bpy.types, "PROCEDURAL_PT_bridge")
-    out["running_after_disable"] = gui.current_host() is not None
+    out["running_after_disable"] = lifecycle.current_host() is not None
 
 
 def main() -> int:

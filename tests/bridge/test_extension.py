@@ -231,7 +231,12 @@ def test_zip_holds_the_manifest_our_wheel_scipy_and_pydantic(extension_zip) -> N
         found = [w for w in wheels if w.startswith(f"wheels/{pure}-")]
         assert len(found) == 1 and found[0].endswith("-py3-none-any.whl"), found
     assert not any("/numpy-" in w for w in wheels)  # Blender brings its own numpy
-    assert {"blender_bridge/gui.py", "recipes/frames.py", "server/bridge_client.py"} <= inside
+    assert {
+        "blender_bridge/timer_host.py",
+        "blender_bridge/ui/__init__.py",
+        "recipes/frames.py",
+        "server/bridge_client.py",
+    } <= inside
     assert not any("__pycache__" in n for n in inside)
 
 

@@ -429,7 +429,7 @@ def test_murray_on_a_graph_with_cycles_is_refused_and_changes_nothing(clean) -> 
 UNION_CHECK = """
 import bpy
 from blender_bridge.dispatch import OpError
-from blender_bridge.ops.graph import union_parts
+from blender_bridge.booleans import union_parts
 from recipes.mesh import MeshArrays
 from recipes.primitives import icosphere
 

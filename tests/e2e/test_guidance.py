@@ -432,6 +432,34 @@ def test_edit_object_through_mcp_with_progress(clean, tmp_path) -> None:
 
 
 @pytest.mark.blender
+def test_an_edit_passes_the_rebuilds_own_progress_on(clean, tmp_path) -> None:
+    """edit_object's rebuild goes through the same path as any call: a tool that reports its
+    iterations (space colonization) moves the edit's bar between its steps 2 and 3."""
+    require_blender()
+
+    async def flow(c: Client) -> None:
+        grown = await c.call_tool(
+            "space_colonization",
+            {"roots": [[0, 0, 0]], "attractor_count": 300, "attractor_center": [0, 0, 0.6],
+             "attractor_radii": [0.3, 0.3, 0.3], "step": 0.04, "name": "T"},
+        )  # fmt: skip
+        assert not grown.is_error, grown.content
+        steps: list[float] = []
+
+        async def on_progress(p: float, total: float | None, msg: str | None) -> None:
+            steps.append(p)
+
+        r = await c.call_tool(
+            "edit_object", {"name": "T", "changes": {"step": 0.05}}, progress_callback=on_progress
+        )
+        assert not r.is_error, r.content
+        assert steps[:3] == [0, 1, 2] and steps[-1] == 3
+        assert any(2 < p < 3 for p in steps), steps  # the rebuild's own iterations
+
+    with_client(shared_server(clean, tmp_path), flow)
+
+
+@pytest.mark.blender
 def test_every_callable_example_runs_as_given(clean, tmp_path) -> None:
     """The catalogue's examples and fallbacks whose tools are all registered run as given, in
     order, through MCP; every tube they build is watertight."""

@@ -3,35 +3,31 @@
 In the interface every bpy call must happen on the main thread, and `bpy.app.timers` is how
 Python gets there. So this host has no threads at all: one timer function (`TimerHost.poll`)
 accepts connections on a non-blocking listener, reads whatever bytes have arrived into
-per-connection frame buffers, authenticates the first frame with the same token check as the
-headless host (`headless.check_hello`), runs each complete request through the shared
-dispatch table, and writes replies without blocking. One request runs at a time, in arrival
-order; each successful mutating call becomes one undo step named after the tool. While a
-request runs, its operation's progress frames are written to its connection, and between the
+per-connection frame buffers (`FrameReader`), authenticates the first frame with the same
+token check as the headless host (`headless.check_hello`), runs each complete request through
+the shared dispatch table, and writes replies without blocking. One request runs at a time, in
+arrival order; each successful mutating call becomes one undo step named after the tool. While
+a request runs, its operation's progress frames are written to its connection, and between the
 operation's iterations the connection is read for a cancel frame (`ConnChannel`): there is no
 other thread to do it, so a render here is cancelled between views, not inside one (its
 per-sample progress still goes out, written from Blender's render threads).
 
-The rest of the module is the interface: add-on preferences (address, port, output folder,
-start with Blender), a View3D sidebar panel "Procedural" that starts and stops the bridge and
-shows what to give the MCP server (host, port, token, with copy buttons), and
-`register(package)` / `unregister()` called by the extension's own `__init__.py`.
+The interface that starts and stops this host (preferences, sidebar panel, operators, the
+extension's register/unregister) is `blender_bridge.ui`; this module has no interface of its
+own, so it can be driven without one.
 
-Module mode (the bpy wheel) never fires timers (FACTS.md); tests call `poll` themselves.
+Module mode (the bpy wheel) never fires timers (docs/facts.md); tests call `poll` themselves.
 """
 
 from __future__ import annotations
 
 import logging
-import os
-import secrets
 import socket
 import threading
 import time
 from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Any
 
 import bpy
@@ -42,6 +38,7 @@ from .headless import BODY_TIMEOUT, HANDSHAKE_TIMEOUT, MAX_CONNECTIONS, check_he
 
 log = logging.getLogger(__name__)
 
+
 IDLE_INTERVAL = 0.05  # s between polls with nothing going on: ~20 Hz costs nothing
 BUSY_INTERVAL = 0.0  # s: poll again on the next event-loop pass while bytes are moving
 READ_BUDGET = 64 << 20  # bytes read per connection per poll, so a huge upload never freezes the UI
@@ -51,8 +48,6 @@ WRITE_TIMEOUT = BODY_TIMEOUT  # s a client may stop reading a reply before it is
 REDRAW_INTERVAL = 1.0
 
 DEFAULT_HOST = "127.0.0.1"
-DEFAULT_PORT = 47615  # fixed by default, so the MCP server's settings stay valid across restarts
-TOKEN_FILE = "bridge-token"
 
 
 class FrameReader:
@@ -440,371 +435,3 @@ class TimerHost:
 def push_undo_step(op_name: str) -> None:
     """One undo step per successful mutating tool call, named after the tool (Ctrl+Z undoes it)."""
     bpy.ops.ed.undo_push(message=op_name)
-
-
-# ---------------------------------------------------------------------------------------------
-# The interface: preferences, operators, sidebar panel.
-
-
-@dataclass
-class _State:
-    package: str = ""  # the extension's module name, e.g. bl_ext.user_default.blender_procedural
-    host: TimerHost | None = None
-    error: str = ""  # why the last start failed, shown in the panel
-    token: str = ""  # cached: the panel shows it on every redraw
-    classes: list[type] = field(default_factory=list)
-
-
-_state = _State()
-
-
-@dataclass(frozen=True)
-class _Defaults:
-    """What start_bridge uses when the preferences are not registered (tests, scripts)."""
-
-    host: str = DEFAULT_HOST
-    port: int = DEFAULT_PORT
-    out_dir: str = ""
-    max_vertices: int = 5_000_000
-    start_with_blender: bool = False
-
-
-def _prefs() -> Any:
-    addon = bpy.context.preferences.addons.get(_state.package) if _state.package else None
-    return addon.preferences if addon is not None and addon.preferences else _Defaults()
-
-
-def config_dir() -> Path:
-    """This extension's own writable folder (token, default output); created on demand."""
-    try:
-        return Path(bpy.utils.extension_path_user(_state.package, create=True))
-    except (ValueError, AttributeError):  # not an extension (a script, a test, Blender < 4.2)
-        return Path(bpy.utils.user_resource("CONFIG", path="blender_procedural", create=True))
-
-
-def load_token(renew: bool = False) -> str:
-    """The bridge token, kept in a file only this user can read; made on first use."""
-    if _state.token and not renew:
-        return _state.token
-    path = config_dir() / TOKEN_FILE
-    if not renew:
-        try:
-            _state.token = path.read_text(encoding="utf-8").strip()
-        except FileNotFoundError:
-            _state.token = ""
-        if _state.token:
-            return _state.token
-    token = secrets.token_urlsafe(32)
-    fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o600)
-    os.fchmod(fd, 0o600)  # also when an older file had wider permissions
-    with os.fdopen(fd, "w", encoding="utf-8") as f:
-        f.write(token)
-    _state.token = token
-    return token
-
-
-def output_dir() -> Path:
-    """Where exports go: the preference, or an `out` folder in the extension's own folder."""
-    chosen = _prefs().out_dir
-    path = Path(bpy.path.abspath(chosen)) if chosen else config_dir() / "out"
-    path.mkdir(parents=True, exist_ok=True)
-    return path.resolve()
-
-
-def start_bridge() -> TimerHost:
-    """Start listening with the current preferences (a running bridge is returned as is).
-
-    Raises OSError when the address cannot be bound (port in use); the panel shows it.
-    """
-    if _state.host is not None and _state.host.running:
-        return _state.host
-    from recipes import __version__
-
-    prefs = _prefs()
-    dispatch.load_operations()
-    settings = dispatch.Settings(
-        out_dir=output_dir(), max_vertices=int(prefs.max_vertices), version=__version__
-    )
-    try:
-        host = TimerHost(
-            load_token(),
-            settings,
-            prefs.host,
-            int(prefs.port),
-            after_mutation=push_undo_step,
-            on_change=_tag_redraw,
-        )
-    except OSError as exc:
-        _state.error = f"cannot listen on {prefs.host}:{prefs.port}: {exc.strerror or exc}"
-        _tag_redraw()
-        raise
-    host.start()
-    _state.host, _state.error = host, ""
-    log.info("bridge listening on %s:%d", host.host, host.port)
-    _tag_redraw()
-    return host
-
-
-def stop_bridge() -> None:
-    if _state.host is not None:
-        _state.host.close()
-        _state.host = None
-        log.info("bridge stopped")
-    _tag_redraw()
-
-
-def current_host() -> TimerHost | None:
-    return _state.host
-
-
-def mcp_settings() -> str:
-    """The environment the MCP server needs to attach to this bridge, one line."""
-    host = _state.host
-    addr = host.host if host else _prefs().host
-    port = host.port if host else _prefs().port
-    return f"BP_BRIDGE_HOST={addr} BP_BRIDGE_PORT={port} BP_BRIDGE_TOKEN={load_token()}"
-
-
-def _tag_redraw() -> None:
-    """Redraw the 3D Viewports' sidebars, where the panel lives (state changed in a timer).
-
-    Only the sidebar region: redrawing the whole viewport after every request would cost a
-    full scene draw each time.
-    """
-    wm = bpy.context.window_manager
-    if wm is None:
-        return
-    for window in wm.windows:
-        for area in window.screen.areas:
-            if area.type == "VIEW_3D":
-                for region in area.regions:
-                    if region.type == "UI":
-                        region.tag_redraw()
-
-
-class PROCEDURAL_OT_bridge_start(bpy.types.Operator):
-    """Start the MCP bridge: listen for the Blender Procedural MCP server"""
-
-    bl_idname = "procedural.bridge_start"
-    bl_label = "Start Bridge"
-
-    def execute(self, context: bpy.types.Context) -> set[str]:
-        try:
-            host = start_bridge()
-        except OSError:
-            self.report({"ERROR"}, _state.error)
-            return {"CANCELLED"}
-        self.report({"INFO"}, f"MCP bridge listening on {host.host}:{host.port}")
-        return {"FINISHED"}
-
-
-class PROCEDURAL_OT_bridge_stop(bpy.types.Operator):
-    """Stop the MCP bridge and disconnect its clients"""
-
-    bl_idname = "procedural.bridge_stop"
-    bl_label = "Stop Bridge"
-
-    def execute(self, context: bpy.types.Context) -> set[str]:
-        stop_bridge()
-        return {"FINISHED"}
-
-
-class PROCEDURAL_OT_copy_token(bpy.types.Operator):
-    """Copy the bridge token (BP_BRIDGE_TOKEN for the MCP server) to the clipboard"""
-
-    bl_idname = "procedural.copy_token"
-    bl_label = "Copy Token"
-
-    def execute(self, context: bpy.types.Context) -> set[str]:
-        context.window_manager.clipboard = load_token()
-        self.report({"INFO"}, "bridge token copied")
-        return {"FINISHED"}
-
-
-class PROCEDURAL_OT_copy_settings(bpy.types.Operator):
-    """Copy BP_BRIDGE_HOST, BP_BRIDGE_PORT and BP_BRIDGE_TOKEN for the MCP server"""
-
-    bl_idname = "procedural.copy_settings"
-    bl_label = "Copy MCP Settings"
-
-    def execute(self, context: bpy.types.Context) -> set[str]:
-        context.window_manager.clipboard = mcp_settings()
-        self.report({"INFO"}, "MCP server settings copied")
-        return {"FINISHED"}
-
-
-class PROCEDURAL_OT_new_token(bpy.types.Operator):
-    """Make a new bridge token; clients using the old one are disconnected"""
-
-    bl_idname = "procedural.new_token"
-    bl_label = "New Token"
-
-    def invoke(self, context: bpy.types.Context, event: bpy.types.Event) -> set[str]:
-        return context.window_manager.invoke_confirm(self, event)
-
-    def execute(self, context: bpy.types.Context) -> set[str]:
-        was_running = _state.host is not None
-        stop_bridge()
-        load_token(renew=True)
-        if was_running:
-            try:
-                start_bridge()
-            except OSError:
-                self.report({"ERROR"}, _state.error)
-                return {"CANCELLED"}
-        self.report({"INFO"}, "new bridge token made: give it to the MCP server")
-        return {"FINISHED"}
-
-
-class PROCEDURAL_PT_bridge(bpy.types.Panel):
-    """View3D > Sidebar > Procedural: start/stop the bridge, what to give the MCP server."""
-
-    bl_space_type = "VIEW_3D"
-    bl_region_type = "UI"
-    bl_category = "Procedural"
-    bl_label = "MCP Bridge"
-
-    def draw(self, context: bpy.types.Context) -> None:
-        layout = self.layout
-        host = _state.host
-        if host is not None and host.running:
-            layout.operator(PROCEDURAL_OT_bridge_stop.bl_idname, icon="PAUSE")
-            col = layout.column(align=True)
-            col.label(text=f"{host.host}:{host.port}", icon="LINKED")
-            col.label(text=f"{host.clients} client(s), {host.requests} request(s)")
-            if host.last_op:
-                col.label(
-                    text=f"Last: {host.last_op}", icon="CHECKMARK" if host.last_ok else "ERROR"
-                )
-        else:
-            layout.operator(PROCEDURAL_OT_bridge_start.bl_idname, icon="PLAY")
-            prefs = _prefs()
-            layout.label(text=f"{prefs.host}:{prefs.port or 'any port'}", icon="UNLINKED")
-            if _state.error:
-                layout.label(text=_state.error, icon="ERROR")
-        box = layout.box()
-        box.label(text="For the MCP server:")
-        row = box.row(align=True)
-        token = load_token()
-        row.label(text=f"Token: {token[:6]}…")
-        row.operator(PROCEDURAL_OT_copy_token.bl_idname, text="", icon="COPYDOWN")
-        row.operator(PROCEDURAL_OT_new_token.bl_idname, text="", icon="FILE_REFRESH")
-        box.operator(PROCEDURAL_OT_copy_settings.bl_idname, icon="COPYDOWN")
-
-
-def _preferences_class(package: str) -> type[bpy.types.AddonPreferences]:
-    """Add-on preferences for this extension (bl_idname must be the extension's module)."""
-
-    def draw(self: Any, context: bpy.types.Context) -> None:
-        layout = self.layout
-        layout.use_property_split = True
-        layout.prop(self, "host")
-        layout.prop(self, "port")
-        layout.prop(self, "out_dir")
-        layout.prop(self, "max_vertices")
-        layout.prop(self, "start_with_blender")
-        layout.label(text="Changes apply the next time the bridge starts.", icon="INFO")
-
-    d = _Defaults()
-    return type(
-        "PROCEDURAL_AP_preferences",
-        (bpy.types.AddonPreferences,),
-        {
-            "bl_idname": package,
-            "draw": draw,
-            "__annotations__": {
-                "host": bpy.props.StringProperty(
-                    name="Address",
-                    description="Address to listen on. Keep 127.0.0.1 unless the MCP server "
-                    "runs elsewhere: the token is the only protection and nothing is encrypted",
-                    default=d.host,
-                ),
-                "port": bpy.props.IntProperty(
-                    name="Port",
-                    description="TCP port to listen on (0: any free port, shown in the panel)",
-                    default=d.port,
-                    min=0,
-                    max=65535,
-                ),
-                "out_dir": bpy.props.StringProperty(
-                    name="Output Folder",
-                    description="Where exports are written (paths are confined to it). Empty: "
-                    "a folder in this extension's user directory. Use the MCP server's "
-                    "BP_OUT_DIR to keep them in one place",
-                    default=d.out_dir,
-                    subtype="DIR_PATH",
-                ),
-                "max_vertices": bpy.props.IntProperty(
-                    name="Vertex Cap",
-                    description="Largest mesh one tool call may create",
-                    default=d.max_vertices,
-                    min=1000,
-                ),
-                "start_with_blender": bpy.props.BoolProperty(
-                    name="Start with Blender",
-                    description="Start the bridge when Blender starts (and keep it running "
-                    "across opened files)",
-                    default=d.start_with_blender,
-                ),
-            },
-        },
-    )
-
-
-def autostart() -> None:
-    """Start the bridge if the preference asks for it (a timer: once Blender is ready)."""
-    if _prefs().start_with_blender and (_state.host is None or not _state.host.running):
-        try:
-            start_bridge()
-        except OSError as exc:
-            log.warning("bridge did not start with Blender: %s", exc)
-
-
-@bpy.app.handlers.persistent
-def _on_load_post(*_args: Any) -> None:
-    """After a file is opened: keep a running bridge's timer alive, or start it if asked."""
-    host = _state.host
-    if host is not None and host.running:
-        host.start()  # no-op while the persistent timer is registered
-    else:
-        autostart()
-
-
-_CLASSES: tuple[type, ...] = (
-    PROCEDURAL_OT_bridge_start,
-    PROCEDURAL_OT_bridge_stop,
-    PROCEDURAL_OT_copy_token,
-    PROCEDURAL_OT_copy_settings,
-    PROCEDURAL_OT_new_token,
-    PROCEDURAL_PT_bridge,
-)
-
-
-def _autostart_timer() -> None:
-    autostart()
-    return None  # one shot
-
-
-def register(package: str) -> None:
-    """Register preferences, operators and the panel for the extension called package."""
-    _state.package = package
-    _state.classes = [_preferences_class(package), *_CLASSES]
-    for cls in _state.classes:
-        bpy.utils.register_class(cls)
-    if _on_load_post not in bpy.app.handlers.load_post:
-        bpy.app.handlers.load_post.append(_on_load_post)
-    # Preferences are readable once register() returns and Blender is up: decide then.
-    bpy.app.timers.register(_autostart_timer, first_interval=0.5, persistent=True)
-
-
-def unregister() -> None:
-    """Stop the bridge and remove everything register() added."""
-    stop_bridge()
-    if bpy.app.timers.is_registered(_autostart_timer):
-        bpy.app.timers.unregister(_autostart_timer)
-    if _on_load_post in bpy.app.handlers.load_post:
-        bpy.app.handlers.load_post.remove(_on_load_post)
-    for cls in reversed(_state.classes):
-        bpy.utils.unregister_class(cls)
-    _state.classes = []
-    _state.package = _state.token = ""
