@@ -59,14 +59,13 @@ from recipes.cavity import classify_boolean, expected_volume_change
 from recipes.components import cavity_topology, part_volume, solid_pieces
 from recipes.components import drop_slivers as drop_sliver_faces
 from recipes.ellipsoid import ellipsoid
-from recipes.errors import InvalidInput
+from recipes.errors import InvalidInput, ToolError
 from recipes.measure import mesh_stats
 from recipes.mesh import MeshArrays
 from recipes.tubegraph import graph_parts
 from recipes.union import union_problems
 
 from . import protocol
-from .dispatch import OpError
 from .in_place import evaluated_copy
 from .materials import slot_of
 from .meshes import (
@@ -131,7 +130,7 @@ def carve(
     """base (a mesh under world matrix) minus the closed cutter object, as a NEW mesh, the
     report (module docstring) and the new mesh's world-space mesh_stats. base and the cutter
     are not changed. before: base's world-space mesh_stats when the caller has them (a chain
-    of carves passes the last result's). Raises InvalidInput for an open cutter and OpError
+    of carves passes the last result's). Raises InvalidInput for an open cutter and ToolError
     when nothing was carved or nothing is left."""
     t0 = time.perf_counter()
     if before is None:
@@ -196,17 +195,17 @@ def carve(
             results.append(new_me)
             ids = cavity_ids(new_me)
         if not (ids == cid).any():
-            raise OpError(
-                protocol.INVALID_INPUT,
+            raise ToolError(
+                field,
                 f"nothing was carved: the boolean ({used}) made no face from the cutter, which "
                 "lies outside the target (or inside an earlier cavity)",
-                field,
+                protocol.INVALID_INPUT,
             )
         if not len(new_me.polygons) or not (ids != cid).any():
-            raise OpError(
-                protocol.INVALID_INPUT,
-                "the cutter contains the whole target: nothing would be left",
+            raise ToolError(
                 field,
+                "the cutter contains the whole target: nothing would be left",
+                protocol.INVALID_INPUT,
             )
     finally:
         if tmp_cut is not None:
@@ -303,7 +302,7 @@ def union_parts(
     """The boolean union of closed parts as ONE new mesh, checked (module notes).
 
     parts: closed, outward-oriented MeshArrays (world space). expected_pieces: the most
-    connected pieces the union may have (the input graph's components). Raises OpError when
+    connected pieces the union may have (the input graph's components). Raises ToolError when
     neither solver gives a closed manifold that is a real union."""
     t0 = time.perf_counter()
     vols = np.array([part_volume(p) for p in parts])
@@ -374,11 +373,11 @@ def union_parts(
                 f"{t['solver']}: " + ("; ".join(t["problems"]) if "problems" in t else t["skipped"])
                 for t in attempts
             )
-            raise OpError(
-                protocol.BLENDER_ERROR,
+            raise ToolError(
+                "join",
                 f"the union of {len(parts)} parts did not give one closed manifold ({why}); "
                 "try join=false, fewer segments, smooth_iterations >= 1 or smaller radii",
-                "join",
+                protocol.BLENDER_ERROR,
             )
         me = results.pop()
         fallback = None

@@ -9,10 +9,10 @@ import numpy as np
 from mathutils import Vector
 from mathutils.bvhtree import BVHTree
 
+from recipes.errors import ToolError
 from recipes.mesh import MeshArrays, fan_triangles
 
 from . import protocol
-from .dispatch import OpError
 
 
 def surface_tree(mesh: MeshArrays) -> BVHTree:
@@ -30,7 +30,7 @@ def nearest_on_surface(tree: BVHTree, points: np.ndarray) -> tuple[np.ndarray, n
     for i, p in enumerate(points.tolist()):
         hit = tree.find_nearest(Vector(p))
         if hit[0] is None:
-            raise OpError(protocol.INTERNAL, "nearest-point query found no surface")
+            raise ToolError(None, "nearest-point query found no surface", protocol.INTERNAL)
         loc[i] = hit[0]
         nrm[i] = hit[1]
     return loc, nrm

@@ -28,7 +28,7 @@ import bpy
 from pydantic import BaseModel, ValidationError
 
 from recipes import __version__, checks
-from recipes.errors import InvalidInput, LimitExceeded
+from recipes.errors import InvalidInput, ToolError
 
 from . import protocol
 from .channel import Channel
@@ -38,18 +38,8 @@ from .contracts.base import describe_validation_error
 log = logging.getLogger(__name__)
 
 
-class OpError(Exception):
-    """An operation's refusal: becomes the error value {type, message, field}."""
-
-    def __init__(self, etype: str, message: str, field: str | None = None) -> None:
-        super().__init__(message)
-        self.etype = etype
-        self.message = message
-        self.field = field
-
-
-def not_found(name: str, field: str = "name") -> OpError:
-    return OpError(protocol.NOT_FOUND, f"no object named {name!r} in the scene", field)
+def not_found(name: str, field: str = "name") -> ToolError:
+    return ToolError(field, f"no object named {name!r} in the scene", protocol.NOT_FOUND)
 
 
 @dataclass
@@ -151,14 +141,12 @@ class Request:
         self.check_cancelled()
 
     def check_cancelled(self) -> None:
-        """Raise OpError("cancelled") if the client cancelled this request (or went away)."""
+        """Raise ToolError("cancelled") if the client cancelled this request (or went away)."""
         if threading.current_thread() is threading.main_thread():
             self.channel.poll()
         if self.channel.cancel.is_set():
-            raise OpError(
-                protocol.CANCELLED, f"{self.op} stopped: {self.channel.cancel.reason}; nothing "
-                "was changed",
-            )  # fmt: skip
+            raise ToolError(None, f"{self.op} stopped: {self.channel.cancel.reason}; nothing "
+                "was changed", protocol.CANCELLED)  # fmt: skip
 
 
 @dataclass
@@ -310,16 +298,13 @@ def prepare(req: Request, op: Operation) -> None:
 
 
 def _error_reply(rid: Any, name: str, exc: Exception) -> dict[str, Any]:
-    if isinstance(exc, OpError):
+    """The error value of an operation's failure: a ToolError as it says (field, message,
+    type); what bpy raises, by its type, as Blender's refusal: RuntimeError (an operator or
+    RNA call that failed) and ReferenceError (a datablock used after removal) — our own code
+    raises ToolError, never these; anything else is our bug: internal_error, logged."""
+    if isinstance(exc, ToolError):
         return protocol.error_header(rid, exc.etype, exc.message, exc.field)
-    if isinstance(exc, LimitExceeded):
-        return protocol.error_header(rid, protocol.LIMIT_EXCEEDED, exc.message, exc.field)
-    if isinstance(exc, InvalidInput):
-        return protocol.error_header(rid, protocol.INVALID_INPUT, exc.message, exc.field)
-    if (
-        isinstance(exc, (RuntimeError, TypeError, ReferenceError))
-        and "bpy" in traceback.format_exc()
-    ):
+    if isinstance(exc, (RuntimeError, ReferenceError)):
         log.warning("operation %s: Blender refused: %s", name, exc)
         return protocol.error_header(rid, protocol.BLENDER_ERROR, f"Blender refused: {exc}")
     log.error("operation %s failed:\n%s", name, traceback.format_exc())

@@ -20,8 +20,10 @@ from typing import Any
 
 import bpy
 
+from recipes.errors import ToolError
+
 from . import protocol
-from .dispatch import OpError, Request
+from .dispatch import Request
 from .meshes import get_recipe, set_recipe
 from .scene import object_named
 
@@ -33,17 +35,17 @@ def mesh_target(name: Any, field: str = "target", need_faces: bool = True) -> bp
     change: apply or remove them first), with faces unless need_faces is False."""
     obj = object_named(name, field)
     if obj.type != "MESH":
-        raise OpError(protocol.INVALID_INPUT, f"{obj.name!r} is a {obj.type}, not a mesh", field)
+        raise ToolError(field, f"{obj.name!r} is a {obj.type}, not a mesh", protocol.INVALID_INPUT)
     if len(obj.modifiers):
         mods = ", ".join(m.name for m in obj.modifiers)
-        raise OpError(
-            protocol.INVALID_INPUT,
+        raise ToolError(
+            field,
             f"{obj.name!r} has modifiers ({mods}); apply or remove them first (this tool changes "
             "the mesh itself; use subdivide instead of a Subdivision modifier)",
-            field,
+            protocol.INVALID_INPUT,
         )
     if need_faces and not len(obj.data.polygons):
-        raise OpError(protocol.INVALID_INPUT, f"{obj.name!r} has no faces", field)
+        raise ToolError(field, f"{obj.name!r} has no faces", protocol.INVALID_INPUT)
     return obj
 
 

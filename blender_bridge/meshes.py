@@ -13,6 +13,7 @@ from typing import Any
 import bpy
 import numpy as np
 
+from recipes.errors import ToolError
 from recipes.mesh import MeshArrays
 
 RECIPE_KEY = "bp_recipe"
@@ -62,7 +63,7 @@ def write_point_attribute(me: bpy.types.Mesh, name: str, values: np.ndarray) -> 
     else as FLOAT (float32); an attribute of that name is replaced."""
     vals = np.asarray(values)
     if vals.shape != (len(me.vertices),):
-        raise ValueError(f"{name}: needs one value per vertex ({len(me.vertices)})")
+        raise ToolError(name, f"needs one value per vertex ({len(me.vertices)})")
     is_int = np.issubdtype(vals.dtype, np.integer)
     old = me.attributes.get(name)
     if old is not None:

@@ -7,10 +7,11 @@ from typing import Any
 
 import bpy
 
+from recipes.errors import ToolError
 from recipes.measure import mesh_stats
 
 from . import protocol
-from .dispatch import OpError, not_found
+from .dispatch import not_found
 from .meshes import get_recipe, read_mesh
 
 MAX_NAME = 63  # Blender's ID name limit (bytes)
@@ -19,7 +20,7 @@ MAX_NAME = 63  # Blender's ID name limit (bytes)
 def object_named(name: Any, field: str = "name") -> bpy.types.Object:
     """The scene object called name, or a not_found error naming the field."""
     if not isinstance(name, str) or not name:
-        raise OpError(protocol.INVALID_INPUT, "must be a non-empty object name", field)
+        raise ToolError(field, "must be a non-empty object name", protocol.INVALID_INPUT)
     obj = bpy.context.scene.objects.get(name)
     if obj is None:
         raise not_found(name, field)
@@ -30,9 +31,9 @@ def mesh_of(name: Any, field: str, need_faces: bool = False) -> bpy.types.Object
     """The named scene object, which must be a mesh (with faces where asked)."""
     obj = object_named(name, field)
     if obj.type != "MESH":
-        raise OpError(protocol.INVALID_INPUT, f"{obj.name!r} is a {obj.type}, not a mesh", field)
+        raise ToolError(field, f"{obj.name!r} is a {obj.type}, not a mesh", protocol.INVALID_INPUT)
     if need_faces and not len(obj.data.polygons):
-        raise OpError(protocol.INVALID_INPUT, f"{obj.name!r} has no faces", field)
+        raise ToolError(field, f"{obj.name!r} has no faces", protocol.INVALID_INPUT)
     return obj
 
 
@@ -53,7 +54,7 @@ def remove_object_and_mesh(obj: bpy.types.Object | None) -> None:
 def objects_named(names: Any, field: str = "names") -> list[bpy.types.Object]:
     """Every named object (all must exist; nothing is done when one is missing)."""
     if not isinstance(names, list):
-        raise OpError(protocol.INVALID_INPUT, "must be a list of object names", field)
+        raise ToolError(field, "must be a list of object names", protocol.INVALID_INPUT)
     return [object_named(n, f"{field}[{i}]") for i, n in enumerate(names)]
 
 
@@ -61,8 +62,8 @@ def new_name(value: Any, default: str, field: str = "name") -> str:
     """A requested object name, checked (Blender may still add .001 when it is taken)."""
     name = default if value in (None, "") else value
     if not isinstance(name, str) or len(name.encode("utf-8")) > MAX_NAME:
-        raise OpError(
-            protocol.INVALID_INPUT, f"must be a string of at most {MAX_NAME} bytes", field
+        raise ToolError(
+            field, f"must be a string of at most {MAX_NAME} bytes", protocol.INVALID_INPUT
         )
     return name
 

@@ -31,7 +31,7 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import minimum_spanning_tree
 
 from .delaunay import delaunay_graph_edges
-from .errors import InvalidInput, LimitExceeded
+from .errors import InvalidInput, LimitExceeded, ToolError
 from .graph import Graph, components, sort_edges
 
 #: Most points for an EMST (3D Delaunay memory).
@@ -77,7 +77,7 @@ def euclidean_mst(points: Any) -> Graph:
         edges.append(np.stack([rep[dup], dup], axis=1))
     e = sort_edges(np.concatenate(edges), n)
     if len(e) != n - 1 or components(n, e)[0] != 1:  # a guard: should never trigger
-        raise RuntimeError(f"EMST construction failed: {len(e)} edges for {n} points")
+        raise ToolError(None, f"EMST construction failed: {len(e)} edges for {n} points")
     return Graph(nodes=nodes, edges=e)
 
 

@@ -11,6 +11,7 @@ from typing import Any
 
 import numpy as np
 
+from .errors import InvalidInput
 from .helix import HELIX_PRESETS, helix_strands
 from .vertebrae import LUMBAR_PRESET
 
@@ -24,7 +25,7 @@ def coronary_lad(points: int = 40) -> dict[str, Any]:
     """
     n = int(points)
     if n < 2:
-        raise ValueError("points must be >= 2")
+        raise InvalidInput("points", "must be >= 2")
     t = np.arange(n) / (n - 1)
     spine = np.stack(
         [0.02 * np.sin(t * math.pi), -0.01 * np.sin(t * 2 * math.pi), 0.09 - t * 0.06], axis=1

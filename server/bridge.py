@@ -87,8 +87,9 @@ class BridgeProcess:
         while time.monotonic() < deadline:
             if self.proc.poll() is not None:
                 raise BridgeError(
-                    protocol.BRIDGE_CRASHED,
+                    None,
                     f"the headless Blender exited with code {self.proc.returncode} while starting; see {log_path}",
+                    protocol.BRIDGE_CRASHED,
                 )
             if ready.exists():
                 try:
@@ -102,8 +103,9 @@ class BridgeProcess:
         else:
             self.stop()
             raise BridgeError(
-                protocol.TIMEOUT,
+                None,
                 f"the headless Blender did not start in {START_TIMEOUT:g} s; see {log_path}",
+                protocol.TIMEOUT,
             )
         ready.unlink(missing_ok=True)
         ready.parent.rmdir()
@@ -215,9 +217,10 @@ class Bridge:
             self._ensure()
             if not retry:
                 raise BridgeError(
-                    protocol.BRIDGE_CRASHED,
+                    None,
                     f"the headless Blender had crashed (exit code {code}) since the last call; "
                     f"it has been restarted: {self._restored_text()} Retry the call.",
+                    protocol.BRIDGE_CRASHED,
                 )
             log.warning("bridge had died (exit code %s); restarted, sending %s to it", code, op)
             retry = False
@@ -241,13 +244,14 @@ class Bridge:
                     log.warning("sending the read-only %s again, to the fresh bridge", op)
                     return self._call(op, args, attachments, timeout, on_progress, cancelled)
                 raise BridgeError(
-                    protocol.BRIDGE_CRASHED,
+                    None,
                     f"the headless Blender crashed during {op}; it has been restarted: "
                     f"{self._restored_text()} {op} did not complete; retry it if needed.",
+                    protocol.BRIDGE_CRASHED,
                 ) from None
             if lost:
                 raise self._connection_error(client, op, exc) from None
-            raise BridgeError(exc.etype, exc.message, exc.field) from None
+            raise BridgeError(exc.field, exc.message, exc.etype) from None
         except BridgeError as exc:
             stuck = exc.etype in (protocol.TIMEOUT, protocol.CANCELLED) and not exc.stopped
             if stuck and self.process is not None:
@@ -259,15 +263,17 @@ class Bridge:
                 log.warning("%s did not stop (%s); replacing the bridge", op, exc.etype)
                 self._restart()
                 raise BridgeError(
-                    exc.etype,
+                    None,
                     f"{exc.message}; the bridge was restarted: {self._restored_text()}",
+                    exc.etype,
                     stopped=False,
                 ) from None
             if stuck:
                 raise BridgeError(
-                    exc.etype,
+                    None,
                     f"{exc.message}; the attached Blender is still running it and answers "
                     "again once it finishes",
+                    exc.etype,
                     stopped=False,
                 ) from None
             raise
@@ -281,24 +287,24 @@ class Bridge:
         if self.process is not None:
             pid = self.process.proc.pid if self.process.proc else None
             return BridgeError(
-                protocol.PROTOCOL,
+                exc.field,
                 f"{exc.message}; the bridge itself is still running (pid {pid}), so nothing "
                 f"was restarted and the next call reconnects. {op} may not have completed.",
-                exc.field,
+                protocol.PROTOCOL,
             )
         where = f"{client.host}:{client.port}"
         if not client.reachable():
             return BridgeError(
-                protocol.BRIDGE_CRASHED,
+                exc.field,
                 f"{exc.message}; the attached Blender at {where} no longer accepts "
                 "connections: it quit or crashed. Start its bridge again.",
-                exc.field,
+                protocol.BRIDGE_CRASHED,
             )
         return BridgeError(
-            protocol.PROTOCOL,
+            exc.field,
             f"{exc.message}; the attached Blender at {where} still accepts connections, so "
             f"the next call reconnects. {op} may not have completed.",
-            exc.field,
+            protocol.PROTOCOL,
         )
 
     def _restart(self) -> None:

@@ -13,6 +13,7 @@ from collections.abc import Callable
 from typing import Any
 
 from blender_bridge import protocol
+from recipes.errors import ToolError
 
 CONNECT_TIMEOUT = 10.0
 BODY_TIMEOUT = 60.0  # s for the rest of a frame once it has started (a large mesh reply)
@@ -20,18 +21,16 @@ POLL = 0.1  # s between looks at whether the caller cancelled
 CANCEL_GRACE = 5.0  # s a bridge has to stop an operation after a cancel frame
 
 
-class BridgeError(Exception):
-    """An error value from the bridge (or about reaching it): type, message, field."""
+class BridgeError(ToolError):
+    """An error value from the bridge (or about reaching it): field, message, its type."""
 
-    def __init__(
-        self, etype: str, message: str, field: str | None = None, stopped: bool = True
-    ) -> None:
-        super().__init__(f"{etype}: {message}" + (f" (field: {field})" if field else ""))
-        self.etype = etype
-        self.message = message
-        self.field = field
+    def __init__(self, field: str | None, message: str, etype: str, stopped: bool = True) -> None:
+        super().__init__(field, message, etype)
         #: For a timeout or a cancellation: whether the bridge stopped the operation.
         self.stopped = stopped
+
+    def __str__(self) -> str:
+        return f"{self.etype}: {self.message}" + (f" (field: {self.field})" if self.field else "")
 
 
 class BridgeConnectionError(BridgeError):
@@ -50,41 +49,41 @@ def _encode_request(
         parts = protocol.encode(header, attachments)
     except protocol.ProtocolError as exc:
         if "exceeds" not in str(exc):  # an attachment dtype the wire has no name for
-            raise BridgeError(protocol.INTERNAL, f"{op}: {exc}") from None
+            raise BridgeError(None, f"{op}: {exc}", protocol.INTERNAL) from None
         sizes = {k: _json_size(v) for k, v in args.items()}
         total = _json_size(args)
         field = max(sizes, key=sizes.__getitem__) if sizes else None
         largest = f"; {field!r} alone takes {sizes[field]:,}" if field else ""
         raise BridgeError(
-            protocol.LIMIT_EXCEEDED,
+            field,
             f"the request is too large to send to the bridge: the arguments of {op} take "
             f"{total:,} bytes as JSON, over the limit of {protocol.MAX_HEADER_BYTES:,} bytes "
             f"for one request{largest}. Send less per call (fewer points, or split the work "
             "into several calls)",
-            field,
+            protocol.LIMIT_EXCEEDED,
         ) from None
     except ValueError as exc:  # NaN or infinity: JSON has no way to write them
         raise BridgeError(
-            protocol.INVALID_INPUT,
-            f"holds a value that cannot be sent to the bridge ({exc}); use finite numbers",
             _non_finite_at(args),
+            f"holds a value that cannot be sent to the bridge ({exc}); use finite numbers",
+            protocol.INVALID_INPUT,
         ) from None
     except TypeError as exc:  # a value with no JSON form: the caller's bug, not the user's
         raise BridgeError(
-            protocol.INTERNAL, f"the arguments of {op} cannot be sent: {exc}"
+            None, f"the arguments of {op} cannot be sent: {exc}", protocol.INTERNAL
         ) from None
     payload = protocol.PREFIX.unpack(parts[0])[2]
     if payload > protocol.MAX_PAYLOAD_BYTES:
         sizes = {k: _nbytes(v) for k, v in (attachments or {}).items()}
         field = max(sizes, key=sizes.__getitem__) if sizes else None
         raise BridgeError(
-            protocol.LIMIT_EXCEEDED,
+            field,
             f"the request is too large to send to the bridge: the arrays of {op} take "
             f"{payload:,} bytes, over the limit of {protocol.MAX_PAYLOAD_BYTES:,} bytes for "
             "one request"
             + (f"; {field!r} alone takes {sizes[field]:,}" if field else "")
             + ". Send less per call",
-            field,
+            protocol.LIMIT_EXCEEDED,
         )
     return parts
 
@@ -135,8 +134,9 @@ class BridgeClient:
             sock = socket.create_connection((self.host, self.port), timeout=CONNECT_TIMEOUT)
         except OSError as exc:
             raise BridgeConnectionError(
-                protocol.BRIDGE_CRASHED,
+                None,
                 f"cannot reach the bridge at {self.host}:{self.port}: {exc}",
+                protocol.BRIDGE_CRASHED,
             ) from None
         sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
         try:
@@ -145,15 +145,15 @@ class BridgeClient:
         except (OSError, protocol.ProtocolError) as exc:
             sock.close()
             raise BridgeConnectionError(
-                protocol.BRIDGE_CRASHED, f"handshake failed: {exc}"
+                None, f"handshake failed: {exc}", protocol.BRIDGE_CRASHED
             ) from None
         if not frame.header.get("ok"):
             sock.close()
             err = frame.header.get("error") or {}
             raise BridgeError(
-                err.get("type", protocol.UNAUTHORIZED),
-                err.get("message", "refused"),
                 err.get("field"),
+                err.get("message", "refused"),
+                err.get("type", protocol.UNAUTHORIZED),
             )
         return sock
 
@@ -207,7 +207,9 @@ class BridgeClient:
             except (OSError, protocol.ConnectionClosed) as exc:
                 self._drop()
                 raise BridgeConnectionError(
-                    protocol.BRIDGE_CRASHED, f"connection to the bridge lost during {op}: {exc}"
+                    None,
+                    f"connection to the bridge lost during {op}: {exc}",
+                    protocol.BRIDGE_CRASHED,
                 ) from None
             except protocol.ProtocolError as exc:
                 # A reply frame we refuse to read (too large, malformed): the bridge sent it,
@@ -216,9 +218,10 @@ class BridgeClient:
                 self._drop()
                 too_large = "exceeds" in str(exc)
                 raise BridgeConnectionError(
-                    protocol.LIMIT_EXCEEDED if too_large else protocol.PROTOCOL,
+                    None,
                     f"the bridge's reply to {op} was refused: {exc}"
                     + ("; ask for a smaller result" if too_large else ""),
+                    protocol.LIMIT_EXCEEDED if too_large else protocol.PROTOCOL,
                 ) from None
             except BridgeError as exc:
                 if isinstance(exc, BridgeConnectionError) or not exc.stopped:
@@ -229,9 +232,9 @@ class BridgeClient:
         if not h.get("ok"):
             err = h.get("error") or {}
             raise BridgeError(
-                err.get("type", protocol.INTERNAL),
-                err.get("message", "unknown error"),
                 err.get("field"),
+                err.get("message", "unknown error"),
+                err.get("type", protocol.INTERNAL),
             )
         return h.get("result") or {}, frame.attachments
 
@@ -260,7 +263,9 @@ class BridgeClient:
                     protocol.send(sock, {"id": rid, "op": protocol.CANCEL_OP})
                     grace_end = now + (CANCEL_GRACE if stoppable else 0.0)
             if why is not None and now >= grace_end:
-                raise BridgeError(why, self._stop_text(why, op, limit, stoppable), stopped=False)
+                raise BridgeError(
+                    None, self._stop_text(why, op, limit, stoppable), why, stopped=False
+                )
             wait = (grace_end if why else deadline) - now
             if why is None and cancelled is not None:
                 wait = min(wait, POLL)
@@ -274,14 +279,14 @@ class BridgeClient:
                 # connection: pass on what it said.
                 err = h.get("error") or {}
                 raise BridgeConnectionError(
-                    err.get("type", protocol.PROTOCOL),
+                    err.get("field"),
                     f"the bridge refused the request for {op}: "
                     f"{err.get('message', 'protocol error')}",
-                    err.get("field"),
+                    err.get("type", protocol.PROTOCOL),
                 )
             if h.get("id") != rid:
                 raise BridgeConnectionError(
-                    protocol.PROTOCOL, f"reply id {h.get('id')} does not match request {rid}"
+                    None, f"reply id {h.get('id')} does not match request {rid}", protocol.PROTOCOL
                 )
             if "ok" not in h:
                 payload = h.get("progress")
@@ -295,7 +300,9 @@ class BridgeClient:
             if why is not None and not h.get("ok"):
                 etype = (h.get("error") or {}).get("type")
                 if etype == protocol.CANCELLED:
-                    raise BridgeError(why, self._stop_text(why, op, limit, None), stopped=True)
+                    raise BridgeError(
+                        None, self._stop_text(why, op, limit, None), why, stopped=True
+                    )
             return frame
 
     @staticmethod

@@ -61,7 +61,7 @@ def png_path_in(out_dir: Path, rel: str, field: str = "save_path") -> Path:
 
     problem = path_problem(rel)
     if problem:
-        raise BridgeError(protocol.INVALID_INPUT, problem, field)
+        raise BridgeError(field, problem, protocol.INVALID_INPUT)
     p = Path(rel)
     if p.suffix.lower() != ".png":
         p = p.with_suffix(".png")
@@ -69,9 +69,9 @@ def png_path_in(out_dir: Path, rel: str, field: str = "save_path") -> Path:
     try:
         target = (root / p).resolve()
     except (OSError, ValueError, RuntimeError) as exc:  # a symlink loop, say
-        raise BridgeError(protocol.INVALID_INPUT, f"cannot be resolved: {exc}", field) from None
+        raise BridgeError(field, f"cannot be resolved: {exc}", protocol.INVALID_INPUT) from None
     if p.is_absolute() or (target != root and root not in target.parents):
         raise BridgeError(
-            protocol.INVALID_INPUT, f"must stay inside the output directory {root}", field
+            field, f"must stay inside the output directory {root}", protocol.INVALID_INPUT
         )
     return target

@@ -50,7 +50,13 @@ def describe_validation_error(exc: ValidationError, prefix: str = "") -> tuple[s
     for e in exc.errors():
         cause = (e.get("ctx") or {}).get("error")
         if isinstance(cause, InvalidInput):
-            name = prefix + cause.field
+            # A rule of a nested model names its field within that model: put the model's
+            # place in front (waypoints.0 + direction); a field's own check names the field
+            # itself (spine[3] at spine), which is not repeated.
+            head = [str(p) for p in e.get("loc", ())]
+            if head and cause.field.split("[", 1)[0].split(".", 1)[0] == head[-1]:
+                head = head[:-1]
+            name = prefix + ".".join([*head, cause.field])
             message = cause.message
         else:
             name = prefix + (field_path(e.get("loc", ())) or "arguments")

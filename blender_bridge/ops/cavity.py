@@ -17,7 +17,7 @@ from recipes import checks
 from recipes.cavity import cavity_faces_by_height, cavity_faces_by_normal
 from recipes.cutaway import AXES, half_space_box
 from recipes.ellipsoid import ellipsoid, rotation_matrix
-from recipes.errors import InvalidInput
+from recipes.errors import InvalidInput, ToolError
 from recipes.measure import mesh_stats
 from recipes.subdivision import subdivision_cap
 
@@ -31,7 +31,7 @@ from ..contracts.cavity import (
     CutawayArgs,
     rgba,
 )
-from ..dispatch import REGISTRY, OpError, Request, operation, prepare
+from ..dispatch import REGISTRY, Request, operation, prepare
 from ..in_place import evaluated_copy, mesh_target, record_change, subdivided_mesh, swap_mesh
 from ..materials import CAVITY_COLOR, color_of, ensure_material, material_names, slot_of
 from ..meshes import create_object, material_indices, mesh_arrays, read_mesh, world_arrays
@@ -118,10 +118,10 @@ def add_cavity(req: Request) -> dict[str, Any]:
     finally:
         remove_object_and_mesh(made_cutter)
     if a.require_enclosed and not rep["enclosed"]:
-        raise OpError(
-            protocol.INVALID_INPUT,
-            f"the cavity is not enclosed ({rep['verdict']}: {rep['message']}); nothing changed",
+        raise ToolError(
             field,
+            f"the cavity is not enclosed ({rep['verdict']}: {rep['message']}); nothing changed",
+            protocol.INVALID_INPUT,
         )
     swap_mesh(obj, new_me)
     if sub_me is not None:
@@ -242,7 +242,7 @@ def cutaway_preview(req: Request) -> dict[str, Any]:
     if names is None:
         objs = [o for o in bpy.context.scene.objects if o.type == "MESH"]
         if not objs:
-            raise OpError(protocol.INVALID_INPUT, "the scene has no mesh to cut", "objects")
+            raise ToolError("objects", "the scene has no mesh to cut", protocol.INVALID_INPUT)
     else:
         objs = objects_named(names, "objects")
         for i, o in enumerate(objs):

@@ -19,9 +19,11 @@ from typing import Any
 
 import bpy
 
+from recipes.errors import ToolError
+
 from .. import protocol
 from ..contracts.code import MAX_NAMES, MAX_RESULT_BYTES, MAX_STDOUT, ExecuteCodeArgs
-from ..dispatch import OpError, Request, operation
+from ..dispatch import Request, operation
 
 FILENAME = "<execute_blender_code>"
 CODE_ERROR = "code_error"
@@ -61,13 +63,13 @@ def execute_code(req: Request) -> dict[str, Any]:
     """Run the snippet with bpy; return the tail of its stdout, `result`, objects added and
     removed (the first MAX_NAMES of each, and their counts)."""
     if not req.settings.allow_code:
-        raise OpError(DISABLED, HOW_TO_ENABLE, "code")
+        raise ToolError("code", HOW_TO_ENABLE, DISABLED)
     code = req.params.code
     try:
         compiled = compile(code, FILENAME, "exec")
     except SyntaxError as exc:
-        raise OpError(
-            protocol.INVALID_INPUT, f"syntax error at line {exc.lineno}: {exc.msg}", "code"
+        raise ToolError(
+            "code", f"syntax error at line {exc.lineno}: {exc.msg}", protocol.INVALID_INPUT
         ) from None
 
     before = {o.name for o in bpy.context.scene.objects}
@@ -79,24 +81,24 @@ def execute_code(req: Request) -> dict[str, Any]:
     except (Exception, SystemExit) as exc:  # SystemExit too: a snippet must not stop the bridge
         where = _snippet_traceback(exc)
         printed = out.getvalue()
-        raise OpError(
-            CODE_ERROR,
+        raise ToolError(
+            "code",
             f"{type(exc).__name__}: {exc}"
             + (f"\n{where}" if where else "")
             + (f"\nstdout before the error:\n{_tail(printed, 4000)}" if printed else "")
             + "\nEverything the snippet created was removed.",
-            "code",
+            CODE_ERROR,
         ) from None
 
     result, is_repr = _jsonable(namespace.get("result"))
     size = len(json.dumps(result))
     if size > MAX_RESULT_BYTES:
-        raise OpError(
-            protocol.LIMIT_EXCEEDED,
+        raise ToolError(
+            "result",
             f"`result` is {size:,} bytes of JSON, over {MAX_RESULT_BYTES:,}: return a summary "
             "(counts, names) and write bulky data to a file under the output directory "
             f"({req.settings.out_dir})",
-            "result",
+            protocol.LIMIT_EXCEEDED,
         )
     after = {o.name for o in bpy.context.scene.objects}
     created, removed = sorted(after - before), sorted(before - after)

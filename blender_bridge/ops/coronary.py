@@ -53,7 +53,7 @@ from recipes.colonize import space_colonization
 from recipes.components import outer_shell
 from recipes.coronary import attractors_on, compact, prune_twigs, trunk_path
 from recipes.ellipsoid import ellipsoid
-from recipes.errors import InvalidInput
+from recipes.errors import InvalidInput, ToolError
 from recipes.graph_readback import PARENT_ATTR
 from recipes.mesh import MeshArrays
 from recipes.murray import murray_radii, murray_residual
@@ -62,7 +62,7 @@ from .. import protocol
 from ..booleans import thick_graph
 from ..bvh import nearest_on_surface, surface_tree
 from ..contracts.coronary import CoronaryArgs
-from ..dispatch import OpError, Request, operation
+from ..dispatch import Request, operation
 from ..meshes import create_object, mesh_object, read_mesh, write_point_attribute
 from ..scene import mesh_of, new_name, object_report
 
@@ -287,7 +287,7 @@ def build_coronary_tree(req: Request) -> dict[str, Any]:
         junction_subdivisions=2, extend=0.5, join=True, solver="MANIFOLD", cap=cap,
     )  # fmt: skip
     if not isinstance(made, bpy.types.Mesh):
-        raise OpError(protocol.INTERNAL, "the coronary tree was not joined")
+        raise ToolError(None, "the coronary tree was not joined", protocol.INTERNAL)
     made.name = name
     obj = mesh_object(name, made, recipe=recipe, smooth=True)
     kids = np.bincount(parent[parent >= 0], minlength=len(nodes))

@@ -17,11 +17,11 @@ from typing import Any
 
 import bpy
 
-from recipes.errors import InvalidInput, LimitExceeded
+from recipes.errors import InvalidInput, LimitExceeded, ToolError
 
 from .. import protocol
 from ..contracts.scene import RebuildArgs
-from ..dispatch import REGISTRY, OpError, Request, operation, prepare
+from ..dispatch import REGISTRY, Request, operation, prepare
 from ..in_place import swap_mesh
 from ..meshes import get_recipe, set_recipe
 from ..scene import object_named, object_report
@@ -55,32 +55,32 @@ def edit_object(req: Request) -> dict[str, Any]:
     a: RebuildArgs = req.params
     obj = object_named(a.name)
     if obj.type != "MESH":
-        raise OpError(
-            protocol.INVALID_INPUT,
-            f"{obj.name!r} is a {obj.type}; only meshes can be edited",
+        raise ToolError(
             "name",
+            f"{obj.name!r} is a {obj.type}; only meshes can be edited",
+            protocol.INVALID_INPUT,
         )
     recipe = get_recipe(obj)
     if recipe is None:
-        raise OpError(
-            protocol.INVALID_INPUT,
+        raise ToolError(
+            "name",
             f"{obj.name!r} has no recorded recipe (it was not made by a tool), so there is no "
             "call to re-run; build it again with the tool you want",
-            "name",
+            protocol.INVALID_INPUT,
         )
     tool = recipe.get("tool")
     op = REGISTRY.get(tool) if isinstance(tool, str) else None
     if not isinstance(tool, str) or op is None or not op.mutating or tool in NOT_REBUILDABLE:
-        raise OpError(
-            protocol.INVALID_INPUT,
-            f"{obj.name!r} was made by {tool!r}, which this bridge cannot re-run",
+        raise ToolError(
             "name",
+            f"{obj.name!r} was made by {tool!r}, which this bridge cannot re-run",
+            protocol.INVALID_INPUT,
         )
     if a.base_args is not None and _canonical(a.base_args) != _canonical(recipe.get("args")):
-        raise OpError(
-            protocol.INVALID_INPUT,
-            f"the recipe of {obj.name!r} changed while the edit was prepared; read it again",
+        raise ToolError(
             "name",
+            f"the recipe of {obj.name!r} changed while the edit was prepared; read it again",
+            protocol.INVALID_INPUT,
         )
     changed = set(a.changed)
 
@@ -101,11 +101,11 @@ def edit_object(req: Request) -> dict[str, Any]:
         op.func(sub)
         built = [o for o in bpy.data.objects if o.as_pointer() not in before_objects]
         if len(built) != 1 or built[0].type != "MESH":
-            raise OpError(
-                protocol.INVALID_INPUT,
+            raise ToolError(
+                "name",
                 f"re-running {tool} built {len(built)} object(s); edit_object replaces one "
                 "mesh object by one (rebuild multi-object results with their tool)",
-                "name",
+                protocol.INVALID_INPUT,
             )
     except Exception as exc:
         # Put the object back as it was now; the transaction's rollback then removes the
@@ -146,17 +146,17 @@ def _edit_error(exc: Exception, tool: str, changed: set[str]) -> Exception:
         etype = (
             protocol.LIMIT_EXCEEDED if isinstance(exc, LimitExceeded) else protocol.INVALID_INPUT
         )
-        return OpError(
-            etype,
-            f"rebuilding with {tool} failed: {exc.message}",
+        return ToolError(
             _changes_field(exc.field, changed),
+            f"rebuilding with {tool} failed: {exc.message}",
+            etype,
         )
-    if isinstance(exc, OpError):
+    if isinstance(exc, ToolError):
         message = exc.message
         if exc.etype == protocol.NOT_FOUND:
             message = (
                 f"{tool} changes an existing object rather than building one, so edit_object "
                 f"cannot re-run it ({message})"
             )
-        return OpError(exc.etype, message, _changes_field(exc.field, changed))
+        return ToolError(_changes_field(exc.field, changed), message, exc.etype)
     return exc

@@ -8,12 +8,12 @@ from typing import Any
 
 import bpy
 
-from recipes.errors import InvalidInput
+from recipes.errors import InvalidInput, ToolError
 from recipes.files import confined, under
 
 from .. import protocol
 from ..contracts.scene import FORMATS, ExportArgs, listed
-from ..dispatch import OpError, Request, operation
+from ..dispatch import Request, operation
 from ..scene import objects_named
 
 
@@ -58,7 +58,7 @@ def export_scene(req: Request) -> dict[str, Any]:
         else:
             bpy.ops.wm.save_as_mainfile(filepath=str(tmp), copy=True, check_existing=False)
         if not tmp.exists():
-            raise OpError(protocol.BLENDER_ERROR, f"the {fmt} exporter wrote no file")
+            raise ToolError(None, f"the {fmt} exporter wrote no file", protocol.BLENDER_ERROR)
         os.replace(tmp, path)  # atomic: a reader never sees a half-written file
     finally:
         if tmp.exists():

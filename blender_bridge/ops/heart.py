@@ -27,7 +27,7 @@ import bpy
 import numpy as np
 
 from recipes import checks
-from recipes.errors import InvalidInput
+from recipes.errors import InvalidInput, ToolError
 from recipes.heart import (
     MATERIALS,
     MIN_WALL,
@@ -45,7 +45,7 @@ from .. import protocol
 from ..booleans import carve, cavity_ids, ellipsoid_cutter
 from ..contracts.cavity import rgba
 from ..contracts.heart import BuildHeartArgs
-from ..dispatch import OpError, Request, operation
+from ..dispatch import Request, operation
 from ..in_place import subdivided_mesh, swap_mesh
 from ..materials import ensure_material, material_names
 from ..meshes import create_object, material_indices, mesh_arrays
@@ -144,7 +144,7 @@ def build_heart(req: Request) -> dict[str, Any]:
     outer = mesh_arrays(cur)
     outer_stats = mesh_stats(outer)
     if not outer_stats["watertight"]:
-        raise OpError(protocol.INTERNAL, "the subdivided shell is not watertight")
+        raise ToolError(None, "the subdivided shell is not watertight", protocol.INTERNAL)
     inside = chamber_walls(outer, spec.chambers)
     gaps = chamber_overlaps(spec.chambers, subdivisions=3)
     warnings = []
@@ -189,13 +189,13 @@ def build_heart(req: Request) -> dict[str, Any]:
     n_ch = len(spec.chambers)
     ok = st["watertight"] and st["closed_shells"] == 1 + n_ch and st["parts"] == 1 + n_ch
     if not ok and strict:
-        raise OpError(
-            protocol.INVALID_INPUT,
+        raise ToolError(
+            None,
             f"the heart came out with {st['closed_shells']} closed shells and {st['parts']} "
             f"parts (watertight {st['watertight']}); expected {1 + n_ch}: the outer surface and "
             f"{n_ch} enclosed cavities. Verdicts: "
             + ", ".join(f"{k}: {r['verdict']}" for k, r in reports.items()),
-            None,
+            protocol.INVALID_INPUT,
         )
     ids = cavity_ids(obj.data)
     mi = material_indices(obj.data)

@@ -19,11 +19,12 @@ import numpy as np
 from mathutils import Matrix
 
 from recipes.cameras import PERSPECTIVE_FOV, frame_view, look_at
+from recipes.errors import ToolError
 
 from .. import protocol
 from ..contracts.render import RenderViewsArgs
 from ..contracts.scene import listed
-from ..dispatch import OpError, Request, operation
+from ..dispatch import Request, operation
 from ..scene import objects_named
 from ..tempfiles import written_bytes
 
@@ -67,8 +68,8 @@ def render_views(req: Request) -> dict[str, Any]:
     else:
         objs = objects_named(a.objects, "objects")
     if not objs:
-        raise OpError(
-            protocol.INVALID_INPUT, "nothing to render: the scene has no geometry", "objects"
+        raise ToolError(
+            "objects", "nothing to render: the scene has no geometry", protocol.INVALID_INPUT
         )
     views, size, engine, samples = a.views, a.size, a.engine, a.samples
 
@@ -210,5 +211,5 @@ def _render_png(scene: bpy.types.Scene) -> bytes:
 
     data, _ = written_bytes(write, ".png", "bp_render_")
     if not data.startswith(b"\x89PNG"):
-        raise OpError(protocol.BLENDER_ERROR, "the render produced no PNG")
+        raise ToolError(None, "the render produced no PNG", protocol.BLENDER_ERROR)
     return data

@@ -16,7 +16,7 @@ from typing import Any
 import bpy
 import numpy as np
 
-from recipes.errors import InvalidInput, LimitExceeded
+from recipes.errors import InvalidInput, LimitExceeded, ToolError
 from recipes.frames import rotation_minimizing_frames
 from recipes.growth import grow_curve, grow_surface
 from recipes.growth_inputs import circle_preset, curve_loop, disc_preset
@@ -32,7 +32,7 @@ from ..contracts.surface import (
     ShadeSmoothArgs,
     SubdivideArgs,
 )
-from ..dispatch import OpError, Request, operation
+from ..dispatch import Request, operation
 from ..in_place import mesh_target, record_change, subdivided_mesh, swap_mesh
 from ..meshes import create_object, mesh_arrays, read_curve_points, read_mesh, write_mesh
 from ..scene import new_name, object_named, object_report
@@ -76,7 +76,9 @@ def shade_smooth(req: Request) -> dict[str, Any]:
     a: ShadeSmoothArgs = req.params
     obj = object_named(a.target, "target")
     if obj.type != "MESH":
-        raise OpError(protocol.INVALID_INPUT, f"{obj.name!r} is a {obj.type}, not a mesh", "target")
+        raise ToolError(
+            "target", f"{obj.name!r} is a {obj.type}, not a mesh", protocol.INVALID_INPUT
+        )
     smooth, angle = a.smooth, a.sharp_angle_deg
     me = obj.data
     if smooth:
@@ -196,7 +198,7 @@ def differential_growth(req: Request) -> dict[str, Any]:
             out_mesh = MeshArrays(vertices=X, edges=loop)
     elapsed = time.perf_counter() - t0
     if not np.isfinite(np.asarray(X, dtype=np.float64)).all():
-        raise OpError(protocol.INTERNAL, "growth produced non-finite positions (NaN/inf)")
+        raise ToolError(None, "growth produced non-finite positions (NaN/inf)", protocol.INTERNAL)
     if stats.get("stop_reason") == "cancelled" and timed_out[0]:
         stats["stop_reason"] = "max_seconds"
     recipe = req.recipe()

@@ -13,9 +13,11 @@ from typing import Any
 
 import bpy
 
+from recipes.errors import ToolError
+
 from .. import protocol
 from ..contracts.scene import NoArgs
-from ..dispatch import OpError, Request, operation
+from ..dispatch import Request, operation
 from ..tempfiles import written_bytes
 
 
@@ -59,14 +61,15 @@ def _view_info(area: Any, region: Any) -> dict[str, Any]:
 def viewport_screenshot(req: Request) -> dict[str, Any]:
     """Capture the largest 3D Viewport (header and side bars included) as a PNG attachment."""
     if bpy.app.background:
-        raise OpError(
-            protocol.UNSUPPORTED,
+        raise ToolError(
+            None,
             "viewport_screenshot needs Blender's interface, and this bridge is headless (no "
             "window to capture); use render_preview for a picture of the scene",
+            protocol.UNSUPPORTED,
         )
     found = _largest_view3d()
     if found is None:
-        raise OpError(protocol.UNSUPPORTED, "no 3D Viewport is open in any Blender window")
+        raise ToolError(None, "no 3D Viewport is open in any Blender window", protocol.UNSUPPORTED)
     window, area, region = found
 
     def write(path: str) -> set[str]:
@@ -77,6 +80,6 @@ def viewport_screenshot(req: Request) -> dict[str, Any]:
 
     data, status = written_bytes(write, ".png", "bp_viewport_")
     if "FINISHED" not in status or not data.startswith(b"\x89PNG"):
-        raise OpError(protocol.BLENDER_ERROR, f"the screenshot failed ({sorted(status)})")
+        raise ToolError(None, f"the screenshot failed ({sorted(status)})", protocol.BLENDER_ERROR)
     req.out_attachments["image"] = data
     return _view_info(area, region)

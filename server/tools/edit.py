@@ -25,7 +25,7 @@ GROUP = "scene"
 
 def _refuse(message: str, field: str | None) -> BridgeError:
     # BridgeError is the error value tools raise; this one never reached the bridge.
-    return BridgeError(protocol.INVALID_INPUT, message, field)
+    return BridgeError(field, message, protocol.INVALID_INPUT)
 
 
 def _placeholders(value: Any) -> set[str]:

@@ -428,7 +428,7 @@ def test_murray_on_a_graph_with_cycles_is_refused_and_changes_nothing(clean) -> 
 
 UNION_CHECK = """
 import bpy
-from blender_bridge.dispatch import OpError
+from recipes.errors import ToolError
 from blender_bridge.booleans import union_parts
 from recipes.mesh import MeshArrays
 from recipes.primitives import icosphere
@@ -442,7 +442,7 @@ for key, parts in (("apart", [a, far]), ("one_mesh", [MeshArrays.concatenate([a,
         me, info = union_parts(parts, expected_pieces=1)
         out[key] = ["joined", info["solver_used"]]
         bpy.data.meshes.remove(me)
-    except OpError as exc:
+    except ToolError as exc:
         out[key] = ["refused", exc.message]
 me, info = union_parts([a, near], expected_pieces=1)
 out["overlap"] = ["joined", info["solver_used"], info["parts_volume_sum"]]
