@@ -41,7 +41,13 @@ holds at least one whole part (each part is connected), so a piece under half th
 part's volume is an artifact: such pieces are removed before the check and counted
 (``slivers_removed``). Measured here: a single mesh holding overlapping closed shells comes
 back "watertight" with every shell still there, so the piece count is what proves the union
-happened. When MANIFOLD fails the check, EXACT is tried once (for inputs small enough, it is
+happened. Before the check, the result is repaired for readers of files (:func:`repair_positions`:
+vertices at one point merged, zero-area faces and two-edge vertices dissolved, triangulated,
+needles mended) and measured again: mesh_stats' "watertight" includes positions (no two
+vertices at one point, no zero-area face), so the claim holds for the triangles an exporter
+writes (measured on the coronary tree: the boolean's n-gons, as Blender's STL exporter
+triangulates them, folded onto a neighbour: trimesh read 3 pieces, not watertight). When
+MANIFOLD fails the check, EXACT is tried once (for inputs small enough, it is
 ~25x slower); when that fails too the call is refused: an unjoined result is never reported
 as joined.
 """
@@ -52,6 +58,7 @@ import time
 from collections.abc import Callable
 from typing import Any
 
+import bmesh
 import bpy
 import numpy as np
 
@@ -60,7 +67,7 @@ from recipes.components import cavity_topology, part_volume, solid_pieces
 from recipes.components import drop_slivers as drop_sliver_faces
 from recipes.ellipsoid import ellipsoid
 from recipes.errors import InvalidInput, ToolError
-from recipes.measure import mesh_stats
+from recipes.measure import ZERO_WIDTH, mesh_stats
 from recipes.mesh import MeshArrays
 from recipes.tubegraph import graph_parts
 from recipes.union import union_problems
@@ -82,6 +89,10 @@ CAVITY_ATTR = "bp_cavity"
 EXACT_MAX_PARTS = 400
 EXACT_MAX_VERTICES = 300_000
 IDENTITY = np.eye(4).tolist()
+#: A union's vertices closer than this share of its bounding box's largest side are merged
+#: after the boolean (repair_positions): ~10x float32's resolution (2^-23), far below any edge
+#: a tube of the product makes.
+MERGE_DISTANCE = 1e-6
 
 
 # ----------------------------------------------------------------------------- cavities
@@ -216,6 +227,30 @@ def carve(
 
     after_arr = world_arrays(new_me, matrix)
     after = mesh_stats(after_arr)
+    repaired = None
+    if (
+        not after["watertight"]
+        and not after["boundary_edges"]
+        and not after["non_manifold_edges"]
+        and (after["coincident_vertices"] or after["degenerate_faces"])
+    ):
+        # Closed in topology but not for a file reader (vertices at one position, zero-area
+        # faces): repaired as union_parts does, and the claim made on the repaired mesh.
+        size = max(float(max(after["dimensions"])), 1e-30)
+        for level in (1, 2):
+            fixed, counts = repair_positions(
+                new_me, MERGE_DISTANCE * size, ZERO_WIDTH * size, level
+            )
+            fixed_arr = world_arrays(fixed, matrix)
+            fixed_stats = mesh_stats(fixed_arr)
+            if fixed_stats["watertight"]:
+                bpy.data.meshes.remove(new_me)
+                new_me, after_arr, after = fixed, fixed_arr, fixed_stats
+                ids = cavity_ids(new_me)
+                mine_found = {k: int(v) for k, v in counts.items()}
+                repaired = {"level": level, **mine_found}
+                break
+            bpy.data.meshes.remove(fixed)
     verdict = classify_boolean(before, after, expected, rel_tol)
     topo = cavity_topology(after_arr, ids, cid, after["watertight"])
     mine = ids == cid
@@ -253,6 +288,7 @@ def carve(
 
     new_shell = bool(verdict.pop("enclosed", False))
     report = {
+        "repaired": repaired,
         "cavity_id": cid,
         "solver_requested": solver,
         "solver_used": used,
@@ -294,6 +330,76 @@ def drop_slivers(me: bpy.types.Mesh, arr: MeshArrays, limit: float) -> tuple[bpy
     out = bpy.data.meshes.new(me.name)
     write_mesh(out, kept)
     return out, count
+
+
+def repair_positions(
+    me: bpy.types.Mesh, dist: float, width_tol: float, level: int = 2
+) -> tuple[bpy.types.Mesh, dict[str, int]]:
+    """A NEW mesh: me with what a file reader would see as defects removed, then
+    triangulated, so that what mesh_stats measures is exactly the triangles an exporter
+    writes (STL, PLY and glTF hold triangles: Blender triangulates an n-gon on export, and a
+    concave or non-planar one can fold onto its neighbour, measured on the coronary tree:
+    two n-gons sharing two consecutive edges gave two opposite triangles on one edge with
+    four faces). In order (bmesh): vertices within dist (m) merged (remove_doubles);
+    zero-length edges and zero-area faces dissolved (dissolve_degenerate); vertices on only
+    two edges dissolved (each lies on two faces only: the fold's cause); every face
+    triangulated (BEAUTY); triangles no wider than width_tol (m: 2 area / perimeter,
+    mesh_stats' zero-area test) mended (a spike's short edge collapsed, a cap's long edge
+    rotated). level: 0 triangulates only, 1 adds the merging and dissolving, 2 (all) the
+    needle mending; union_parts takes the first level that measures watertight. mesh_stats
+    then measures the result: what is left is reported, never hidden.
+    Returns the counts {vertices_removed, valence2_dissolved, faces_before, triangles,
+    needle_edges_collapsed, needle_edges_rotated}."""
+    bm = bmesh.new()
+    try:
+        bm.from_mesh(me)
+        n0, f0 = len(bm.verts), len(bm.faces)
+        two = []
+        if level >= 1:
+            bmesh.ops.remove_doubles(bm, verts=list(bm.verts), dist=dist)
+            bmesh.ops.dissolve_degenerate(bm, dist=dist, edges=list(bm.edges))
+            two = [v for v in bm.verts if len(v.link_edges) == 2]
+            if two:
+                bmesh.ops.dissolve_verts(bm, verts=two)
+            bmesh.ops.dissolve_degenerate(bm, dist=dist, edges=list(bm.edges))
+        bmesh.ops.triangulate(bm, faces=list(bm.faces), quad_method="BEAUTY", ngon_method="BEAUTY")
+        # Needles: a "spike" (one edge much shorter than the others) loses that edge
+        # (collapsed: its ends move by that edge's length, ~1e-6 of the size); a "cap" (a
+        # vertex on the opposite edge, every edge long) gets its longest edge rotated; then
+        # short edges dissolved and faces triangulated again; a few rounds.
+        flipped = collapsed = 0
+        for _ in range(4 if level >= 2 else 0):
+            bad = [f for f in bm.faces if 2 * f.calc_area() <= width_tol * f.calc_perimeter()]
+            if not bad:
+                break
+            short, long_ = set(), set()
+            for f in bad:
+                es = sorted(f.edges, key=lambda e: e.calc_length())
+                if es[0].calc_length() < 0.2 * es[-1].calc_length():
+                    short.add(es[0])
+                else:
+                    long_.add(es[-1])
+            if short:
+                bmesh.ops.collapse(bm, edges=list(short), uvs=False)
+                collapsed += len(short)
+            long_edges = [e for e in long_ if e.is_valid and len(e.link_faces) == 2]
+            if long_edges:
+                flipped += len(bmesh.ops.rotate_edges(bm, edges=long_edges)["edges"])
+            bmesh.ops.dissolve_degenerate(bm, dist=dist, edges=list(bm.edges))
+            bmesh.ops.triangulate(bm, faces=[f for f in bm.faces if len(f.verts) > 3])
+        out = bpy.data.meshes.new(me.name)
+        bm.to_mesh(out)
+        info = {
+            "vertices_removed": n0 - len(bm.verts),
+            "valence2_dissolved": len(two),
+            "faces_before": f0,
+            "triangles": len(bm.faces),
+            "needle_edges_collapsed": collapsed,
+            "needle_edges_rotated": flipped,
+        }
+    finally:
+        bm.free()
+    return out, info
 
 
 def union_parts(
@@ -343,6 +449,21 @@ def union_parts(
             results.append(me)
             arr = mesh_arrays(me)
             st = mesh_stats(arr)
+            found = {k: st[k] for k in ("coincident_vertices", "degenerate_faces")}
+            size = max(float(max(st["dimensions"])), 1e-30)
+            raw = me
+            # The least repair that measures watertight: triangulated only, then merged and
+            # dissolved, then needles mended (each level changes more of the mesh).
+            for level in (0, 1, 2):
+                me, repaired = repair_positions(
+                    raw, MERGE_DISTANCE * size, ZERO_WIDTH * size, level
+                )
+                repaired = {**found, "level": level, **repaired}
+                results.append(me)
+                arr = mesh_arrays(me)
+                st = mesh_stats(arr)
+                if st["watertight"]:
+                    break
             slivers = 0
             if st["watertight"] and st["parts"] > 1:
                 me, slivers = drop_slivers(me, arr, 0.5 * float(vols.min()))
@@ -353,6 +474,11 @@ def union_parts(
             if arr.n_faces:
                 st["solid_pieces"], st["voids"] = solid_pieces(arr)
             problems = union_problems(st, vols, expected_pieces)
+            if st["coincident_vertices"] or st["degenerate_faces"]:
+                problems.append(
+                    f"after the repair, {st['coincident_vertices']} coincident vertices and "
+                    f"{st['degenerate_faces']} zero-area faces"
+                )
             attempts.append(
                 {
                     "solver": used,
@@ -362,6 +488,7 @@ def union_parts(
                     "parts": st["parts"],
                     "closed_shells": st["closed_shells"],
                     "slivers_removed": slivers,
+                    "repaired": repaired,
                     "voids": st.get("voids", 0),
                 }
             )

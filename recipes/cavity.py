@@ -9,8 +9,10 @@
 * which faces line the cavity, for the endocardium material: the catalogue's two heuristics
   (assign_cavity_material), vectorized, plus a geometric one. The robust default is the
   material carried from the cutter through the boolean, done in Blender.
+The technique: server/catalogue/techniques/boolean-cavity.toml.
 
-Catalogue rule kept (REGOLE QUALITÀ 2): subdivide the shell before the boolean, never after.
+Catalogue rule kept (REGOLE QUALITÀ 2, the rules now in server/guidance.py QUALITY_RULES):
+subdivide the shell before the boolean, never after.
 """
 
 from __future__ import annotations

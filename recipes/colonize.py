@@ -1,12 +1,15 @@
 """Space colonization: trees that grow toward attraction points (catalogue Sez. 10.C).
 
+The technique: server/catalogue/techniques/space-colonization.toml.
+
 Runions, Lane & Prusinkiewicz, "Modeling Trees with a Space Colonization Algorithm",
 Eurographics Workshop on Natural Phenomena 2007. Each iteration:
 1. every live attractor influences only its nearest tree node, if closer than the influence
    radius d_i (unlimited when None);
 2. every influenced node v grows one child at v + D * normalize(sum of the unit vectors from
    v to its attractors), optionally blended with a tropism direction g:
-   dir = normalize((1 - W) dir + W g) (the catalogue's vector blending, Sez. 10);
+   dir = normalize((1 - W) dir + W g) (the catalogue's vector blending, Sez. 10.A:
+   server/catalogue/techniques/tropism.toml);
 3. every attractor with a node closer than the kill distance d_k (< d_i) is removed.
 While no attractor is within d_i of a root's tree, the root grows straight along its
 initial direction (Runions' trunk phase), at most ``trunk_steps`` steps.

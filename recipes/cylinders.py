@@ -2,7 +2,8 @@
 
 Used for DNA base-pair rungs (helix.py) and vertebral bodies (vertebrae.py): the catalogue adds
 each with `bpy.ops.mesh.primitive_cylinder_add` (one operator call, one object per solid);
-here one template ring pair is broadcast over all k placements in a single einsum.
+here one template ring pair is broadcast over all k placements in a single einsum. The
+techniques: server/catalogue/techniques/double-helix.toml and vertebral-column.toml.
 """
 
 from __future__ import annotations

@@ -1,5 +1,7 @@
 """Delaunay triangulations and convex hulls of point clouds (catalogue Sez. 12.2).
 
+The technique: server/catalogue/techniques/delaunay.toml.
+
 Delaunay (1934): no point lies inside the circumscribed circle (2D) / sphere (3D) of any
 simplex; among triangulations it maximizes the smallest angle. Computed by Qhull (Barber,
 Dobkin & Huhdanpaa, "The Quickhull algorithm for convex hulls", ACM TOMS 22(4), 1996) through

@@ -7,11 +7,12 @@ semi-axes, rotated and moved to the centre.
 
 Counts at subdivision s: vertices 10 * 4**s + 2, triangles 20 * 4**s (s = 3: 642 / 1280).
 Blender's ``primitive_ico_sphere_add(subdivisions=k)`` counts the bare icosahedron as k = 1, so
-our s equals Blender's k - 1 (the catalogue's cutter, k = 3, is our s = 2: 162 vertices).
+our s equals Blender's k - 1 (the catalogue's cutter, k = 3, is our s = 2: 162 vertices; the
+technique: server/catalogue/techniques/boolean-cavity.toml).
 
 Every vertex lies on the ellipsoid, so the mesh is an inscribed polyhedron whose volume is
-smaller than the analytic 4/3 pi a b c (by 3.4 % at s = 2, 0.86 % at s = 3, 0.22 % at s = 4): a boolean
-carves the tessellation's volume, :func:`ellipsoid_volumes` reports both.
+smaller than the analytic 4/3 pi a b c (by 3.4 % at s = 2, 0.86 % at s = 3, 0.22 % at s = 4):
+a boolean carves the tessellation's volume, :func:`ellipsoid_volumes` reports both.
 """
 
 from __future__ import annotations

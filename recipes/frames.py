@@ -2,10 +2,11 @@
 
 Method: the double reflection of Wang, Juttler, Zheng & Liu, "Computation of Rotation Minimizing
 Frames", ACM TOG 27(1), 2008 — fourth order, where the projection and rotation methods (the
-catalogue's quaternion step) are second order. docs/facts.md measured that with only points given the
-tangent estimate dominates the error, so tangents come from the derivative of an interpolating
-quintic spline in chord-length parameter (periodic for closed curves), never from one-sided end
-differences.
+catalogue's quaternion step) are second order. docs/facts.md measured that with only points
+given the tangent estimate dominates the error, so tangents come from the derivative of an
+interpolating quintic spline in chord-length parameter (periodic for closed curves), never from
+one-sided end differences.
+The technique, "Frame Propagation": server/catalogue/techniques/rotation-minimizing-frames.toml.
 
 Vectorized: every step's double reflection is a rotation computed in closed form for all steps at
 once; the running product of those rotations is a parallel prefix scan over quaternions

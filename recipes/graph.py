@@ -1,7 +1,8 @@
 """Graphs of points: a small container, statistics, edge keys and an incremental KD index.
 
 A graph here is two arrays: nodes (n, 3) float64 positions (model units) and edges (e, 2)
-int64 node indices, undirected. Every recipe of the catalogue's Sez. 12-13 (plexus, Delaunay,
+int64 node indices, undirected. Every recipe of the catalogue's Sez. 12-13 (server/catalogue/techniques/plexus.toml,
+delaunay.toml, voronoi.toml, minimum-spanning-tree.toml, graph-loft.toml) (plexus, Delaunay,
 Voronoi, MST, space colonization) returns one, and ``to_mesh`` turns it into a wire mesh.
 
 Undirected edges are deduplicated through a 1-D integer key ``min * n + max`` (docs/facts.md:

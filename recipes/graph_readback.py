@@ -22,10 +22,19 @@ from .mesh import MeshArrays
 PARENT_ATTR = "bp_parent"
 
 
-def graph_report(arr: MeshArrays) -> dict[str, Any]:
+def graph_report(arr: MeshArrays, nodes: np.ndarray | None = None) -> dict[str, Any]:
     """recipes.graph.graph_stats of a mesh's vertices and every edge it holds, with the
-    degree histogram keyed by strings (as JSON sends it)."""
-    st = graph_stats(arr.vertices.astype(np.float64), arr.edges.astype(np.int64))
+    degree histogram keyed by strings (as JSON sends it).
+
+    nodes: the float64 positions (n, 3) the mesh's float32 vertices were made from, in their
+    order; lengths are then measured on them (float32 rounding is ~6e-8 of a coordinate).
+    Ignored unless they are exactly those vertices once rounded to float32."""
+    pos = arr.vertices.astype(np.float64)
+    if nodes is not None:
+        exact = np.asarray(nodes, np.float64)
+        if exact.shape == pos.shape and np.array_equal(exact.astype(np.float32), arr.vertices):
+            pos = exact
+    st = graph_stats(pos, arr.edges.astype(np.int64))
     st["degree_histogram"] = {str(k): v for k, v in st["degree_histogram"].items()}
     return st
 

@@ -9,6 +9,9 @@ Units: the presets are in nanometres; `scale` multiplies every length. The catal
 its B-DNA numbers (rise 0.34, radius 1.0) "x10 for visibility" relative to 0.034 "Blender
 units"; 0.34 is in fact the real rise in nm, so with scale=1 one Blender unit is 1 nm and
 VISIBILITY_SCALE = 10 (1 unit = 1 angstrom) is the catalogue's factor applied on top.
+
+The technique (parameters, typical values): server/catalogue/techniques/double-helix.toml; the
+presets' numbers and sources: HELIX_PRESETS below.
 """
 
 from __future__ import annotations
@@ -82,7 +85,8 @@ HELIX_PRESETS: dict[str, HelixPreset] = {
 def helix_points(
     steps: int, rise: float, twist: float, radius: float, phase: float = 0.0
 ) -> np.ndarray:
-    """Points (steps, 3) of a helix about +Z (catalogue helix_spine, vectorized).
+    """Points (steps, 3) of a helix about +Z (catalogue helix_spine, vectorized; the
+    technique: server/catalogue/techniques/double-helix.toml).
 
     steps: number of points, 2..1,000,000. rise: height per step (units, != 0 allowed
     negative for a descending helix). twist: radians per step (sign = handedness; positive

@@ -1,5 +1,8 @@
 """Loft from a table of elliptic profiles: the catalogue's build_shell ("LOFT DA PROFILI").
 
+The technique (parameters, the heart table in metres):
+server/catalogue/techniques/profile-loft.toml; the table as published, in cm: HEART_PROFILE.
+
 Each table row (z_norm, rx, ry, offset_x, bump_start_deg, bump_end_deg, bump_k) is one ring:
 an ellipse of semi-axes rx, ry centred at (offset_x, 0) at height z_norm * total_height, with
 an optional outward bump (the heart's right-ventricle bulge) of size bump_k * sin(pi t) over
@@ -34,7 +37,9 @@ MAX_RINGS_BETWEEN = 1_000
 #: The catalogue's heart table (build_shell docstring): apex, widest section with the right
 #: ventricle bump over 180-340 deg, base. Units cm, total height 13 cm (an adult heart is
 #: ~12 cm base to apex, ~8-9 cm wide, ~6 cm deep: Gray's Anatomy, 41st ed., ch. 57). Kept as
-#: published (3 rows); use rings_between for a smooth shell.
+#: published (3 rows); use rings_between for a smooth shell. The same rows in metres:
+#: server/catalogue/techniques/profile-loft.toml; recipes/heart.py keeps its own copy as
+#: CATALOGUE_HEART_FRAMES_CM.
 HEART_PROFILE: tuple[tuple[float, float, float, float, float, float, float], ...] = (
     (0.00, 0.6, 0.6, 0.0, 0.0, 0.0, 0.00),  # apex
     (0.54, 4.3, 3.1, -0.2, 180.0, 340.0, 0.43),  # widest section, right-ventricle bump

@@ -1,4 +1,5 @@
-"""Euclidean minimum spanning tree of a point cloud (catalogue Sez. 12.4).
+"""Euclidean minimum spanning tree of a point cloud (catalogue Sez. 12.4:
+server/catalogue/techniques/minimum-spanning-tree.toml).
 
 The catalogue runs Kruskal (1956) with a heap over all N^2/2 pairs in Python (docs/facts.md:
 1.35 s for 2,000 points). Every Euclidean MST is a subgraph of the Delaunay triangulation

@@ -3,7 +3,8 @@
 Murray, "The physiological principle of minimum work: I. The vascular system and the cost of
 blood volume", PNAS 12(3), 1926: n = 3 for blood vessels (the catalogue's coronary tree).
 Plants follow n ~ 2 to 2.5 (n = 2 is Leonardo da Vinci's rule: cross-section area is
-conserved at a fork).
+conserved at a fork). The technique (Sez. 13, graph + Murray radii):
+server/catalogue/techniques/graph-loft.toml.
 
 Computed from the leaves up: every leaf gets r_leaf^n, and each node's r^n is the sum of its
 children's (a node with one child keeps its child's radius, so a chain has constant radius

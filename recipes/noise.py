@@ -6,16 +6,17 @@
   so the field and its first two derivatives are continuous). Zero at lattice points, values
   in about [-1, 1]. The analytic gradient comes with it (`perlin3_grad`).
 - `noise_vector`: a 3-component field. "offset" mode: three independent scalar fields (their
-  own permutations, decorrelated), as the catalogue's get_noise_vector (Sez. 10) intends with
-  its seed, seed+1, seed+2 offsets. "curl" mode: the curl of that vector potential
-  (Bridson, Hourihan & Nordenstam, "Curl-Noise for Procedural Fluid Flow", SIGGRAPH 2007),
-  divergence-free: paths following it swirl without sinks or sources.
+  own permutations, decorrelated), as the catalogue's get_noise_vector (Sez. 10.B:
+  server/catalogue/techniques/noise-field.toml) intends with its seed, seed+1, seed+2
+  offsets. "curl" mode: the curl of that vector potential (Bridson, Hourihan & Nordenstam,
+  "Curl-Noise for Procedural Fluid Flow", SIGGRAPH 2007), divergence-free: paths following it
+  swirl without sinks or sources.
 - `perlin1`: 1D gradient noise along a parameter (smooth per-step angle variation).
 
 Frequency: points are multiplied by `frequency` before lookup, so the lattice spacing — the
-size of one noise feature — is 1 / frequency model units (the catalogue's `scale=3.0` is
-frequency 3: features about 0.33 units apart). Every function works on (m, 3) at once: the
-only Python loop is over the 8 cell corners.
+size of one noise feature — is 1 / frequency model units (the catalogue's `scale=3.0`, in
+noise-field.toml's parameters, is frequency 3: features about 0.33 units apart). Every
+function works on (m, 3) at once: the only Python loop is over the 8 cell corners.
 """
 
 from __future__ import annotations

@@ -1,4 +1,5 @@
-"""Plexus: connect every pair of points closer than a threshold (catalogue Sez. 12.1).
+"""Plexus: connect every pair of points closer than a threshold (catalogue Sez. 12.1:
+server/catalogue/techniques/plexus.toml).
 
 The catalogue's ``plexus_effect`` tests all N^2/2 pairs in Python (docs/facts.md: 818 ms for 2,000
 points). Here a KD-tree (scipy.spatial.cKDTree, Maneewongvatana & Mount's sliding-midpoint

@@ -1,7 +1,9 @@
 """The catalogue's recurring patterns ("PATTERN RICORRENTI") as ready parameter sets.
 
 Each function returns a plain dict of arrays and numbers for a one-call run, with its units
-and source; nothing here builds meshes.
+and source; nothing here builds meshes. Each pattern's technique file: coronary_lad in
+server/catalogue/techniques/anatomical-heart.toml, dna_three_lines in double-helix.toml,
+lumbar_spine in vertebral-column.toml (same folder).
 """
 
 from __future__ import annotations
@@ -20,7 +22,8 @@ def coronary_lad(points: int = 40) -> dict[str, Any]:
     """S-shaped spine of the left anterior descending coronary artery, tapering to the tip.
 
     x = 0.02 sin(pi t), y = -0.01 sin(2 pi t), z = 0.09 - 0.06 t (m), radius
-    0.003 (1 - 0.6 t) (3 mm to 1.2 mm), t = i / (points - 1); 40 points, 10 sides.
+    0.003 (1 - 0.6 t) (3 mm to 1.2 mm), t = i / (points - 1); 40 points, 10 sides (the LAD of
+    server/catalogue/techniques/anatomical-heart.toml).
     Returns {"spine": (n, 3), "radius": (n,), "segments": 10, "units": "m", "source"}.
     """
     n = int(points)
@@ -44,8 +47,9 @@ def dna_three_lines() -> dict[str, Any]:
     """The catalogue's "DNA double helix in 3 lines": 20 points per strand,
     s1 = (cos 0.628 i, sin 0.628 i, 0.034 i), s2 = -s1 in x, y (phase pi), tubes of radius
     0.06 with 8 sides. 0.628 rad = 36 deg (10 per turn). Note: with radius 1 its rise 0.034
-    is 10x flatter than B-DNA's 0.34 nm per 1.0 nm radius (the "x10" slip of the catalogue);
-    `dna_b_form` gives the true proportions.
+    is 10x flatter than B-DNA's 0.34 nm per 1.0 nm radius (the "x10" slip of the catalogue;
+    the factor: recipes/helix.py VISIBILITY_SCALE, the technique:
+    server/catalogue/techniques/double-helix.toml); `dna_b_form` gives the true proportions.
     """
     i = np.arange(20)
     a = i * 0.628

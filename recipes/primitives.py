@@ -2,7 +2,7 @@
 
 All are closed manifolds with outward normals (counter-clockwise seen from outside), built by
 whole-array index arithmetic. Junction spheres give round joints where swept branches meet,
-for the later boolean union (catalogue Sez. 13).
+for the later boolean union (catalogue Sez. 13: server/catalogue/techniques/graph-loft.toml).
 """
 
 from __future__ import annotations

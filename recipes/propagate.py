@@ -1,5 +1,7 @@
 """Matrix propagation M(n+1) = M(n) . T(d) . R(alpha, beta) (catalogue, Sez. 7).
 
+The technique: server/catalogue/techniques/matrix-propagation.toml.
+
 Every element of a chain (vertex, bone, vertebra, branch) is derived from the previous one in
 the previous one's local coordinates: advance d along local Z, then rotate by Rx(alpha) Ry(beta).
 The catalogue runs this as a Python loop of 4x4 products and re-orthonormalizes every 10-20
@@ -260,8 +262,9 @@ def noise_angles(
 
     amplitude: radians, >= 0 (the noise lies in about [-1, 1]).
     frequency: noise lattice cells per step, > 0 (0.1: one smooth wiggle about every 10
-               steps). Random per-step angles zig-zag (catalogue, Sez. 10); gradient noise
-               along the step index bends smoothly.
+               steps). Random per-step angles zig-zag (catalogue, Sez. 10.B:
+               server/catalogue/techniques/noise-field.toml); gradient noise along the step
+               index bends smoothly.
     """
     n = checks.integer(steps, "steps", 1, MAX_STEPS)
     amp = checks.number(amplitude, "amplitude", 0.0)
@@ -336,7 +339,8 @@ def transport_frames(
 ) -> Frames:
     """Frames along a path whose unit tangents are known: each frame is the previous one
     turned by the minimal rotation from the previous tangent to this one (the catalogue's
-    `rotation_difference` update, Sez. 10-11), so no spurious twist is added.
+    `rotation_difference` update, Sez. 10-11: server/catalogue/techniques/tropism.toml and
+    state-machine-growth.toml), so no spurious twist is added.
 
     points (n, 3), tangents (n, 3) (normalized here), initial_normal (3,) optional.
     Vectorized and drift-free: each normal is stored as an angle about its tangent from a

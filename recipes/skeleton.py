@@ -1,5 +1,7 @@
 """From a graph to sweepable branches (catalogue Sez. 13: "the graph thinks, kinematics builds").
 
+The technique: server/catalogue/techniques/graph-loft.toml.
+
 A branch is a maximal chain of nodes between junctions / leaves (every interior node has
 degree 2): a polyline of node indices with the node radii carried along. Branches are what
 the sweep turns into tubes (recipes.sweep.sweep along rotation-minimizing frames), and the

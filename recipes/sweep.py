@@ -4,6 +4,9 @@ The generalized cylinder of the catalogue: section point (x, y) of ring i sits a
 p_i + r_i (s_x,i x N_i + s_y,i y B_i). Rings are joined by quads whose winding gives outward
 normals for a counter-clockwise section; optional n-gon caps close an open tube, and a closed
 spine joins the last ring to the first. All index arithmetic is whole-array numpy.
+
+The techniques: server/catalogue/techniques/generalized-cylinder.toml (tube along a curve) and
+server/catalogue/techniques/custom-section-sweep.toml (custom sections, e.g. the oval handle).
 """
 
 from __future__ import annotations

@@ -1,5 +1,8 @@
 """Growth by vector blending of a local direction with global influences (catalogue, Sez. 10).
 
+The technique (Sez. 10.A, weights W, influences G): server/catalogue/techniques/tropism.toml;
+the noise influence (Sez. 10.B): server/catalogue/techniques/noise-field.toml.
+
     D(n) = normalize((1 - W) L(n) + W G(P(n))),   P(n+1) = P(n) + d D(n),   L(n+1) = D(n)
 
 L is the direction the tip arrived with (the frame's local Z), G the unit global influence at

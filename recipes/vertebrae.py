@@ -1,4 +1,4 @@
-"""A chain of vertebral bodies placed by propagated frames (catalogue "Colonna vertebrale",
+"""A chain of vertebral bodies placed by propagated frames (catalogue "Colonna vertebrale": server/catalogue/techniques/vertebral-column.toml;
 Sez. 7 table: "angle of lordosis/kyphosis per vertebra").
 
 Body i+1 is derived from body i in body i's frame:

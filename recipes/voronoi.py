@@ -1,4 +1,4 @@
-"""Voronoi diagrams (catalogue Sez. 12.3): cell edges as a graph, and clipped 3D cell solids.
+"""Voronoi diagrams (catalogue Sez. 12.3: server/catalogue/techniques/voronoi.toml): cell edges as a graph, and clipped 3D cell solids.
 
 The Voronoi cell of seed p_i is every point nearer p_i than any other seed: the intersection
 of the half-spaces bounded by the bisector planes of p_i and its Delaunay neighbours (the dual;
@@ -14,15 +14,22 @@ Delaunay 1934, computed with Qhull, Barber et al. 1996).
   sphere; its volume exceeds the sphere's by about 3.2 / sphere_planes, measured: +5.1 % at
   64 planes, +2.5 % at 128, +1.2 % at 256, +0.6 % at 512).
   ``gap`` moves each bisector plane gap/2 toward its seed (a uniform gap of width gap between
-  neighbours: foam, trabecular bone, scales); ``shrink`` then scales each cell toward its seed.
-  A Python loop runs over the cells (each a small Qhull call, ~0.3 ms); the count is capped.
+  neighbours: foam, trabecular bone, scales): the shrunk cell is the intersection of the
+  offset half-spaces, exact. Qhull needs a point inside it: the seed, or, where the seed is
+  not well inside (a neighbour nearer than about gap, a seed near the clip's surface), the
+  Chebyshev centre from a small LP (scipy.optimize.linprog, HiGHS, ~2 ms); the cell is empty
+  exactly when the Chebyshev radius is <= 0 (a seed then has no cell: ``dropped``).
+  ``shrink`` then scales each cell toward its seed. A Python loop runs over the cells (each a
+  small Qhull call, ~0.3 ms); the count is capped.
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+from scipy.optimize import linprog
 from scipy.spatial import ConvexHull, HalfspaceIntersection, QhullError, Voronoi, cKDTree
 
 from . import checks
@@ -148,6 +155,28 @@ def fibonacci_directions(count: int) -> np.ndarray:
     return np.stack([r * np.cos(phi), r * np.sin(phi), z], axis=1)
 
 
+@dataclass
+class VoronoiCells:
+    """Closed convex cells in float64: vertices (m, 3), triangles (t, 3) int64 with outward
+    normals, cell (t,) int32 = the seed whose cell each triangle bounds, dropped (k,) int64 =
+    the seeds the gap left without a cell (their shrunk cell is empty)."""
+
+    vertices: np.ndarray
+    triangles: np.ndarray
+    cell: np.ndarray
+    dropped: np.ndarray
+
+    def mesh(self) -> MeshArrays:
+        """One MeshArrays (float32 vertices), material_indices[f] = the cell's seed."""
+        mesh = MeshArrays.from_faces(self.vertices, self.triangles)
+        mesh.material_indices = self.cell.astype(np.int32)
+        return mesh
+
+    def volumes(self, n_cells: int) -> np.ndarray:
+        """Volume (n_cells,) float64 of each seed's cell (0 for a dropped seed), units^3."""
+        return signed_volumes(self.vertices, self.triangles, self.cell, n_cells)
+
+
 def voronoi_cells(
     seeds: Any,
     box: Any = None,
@@ -159,16 +188,37 @@ def voronoi_cells(
 ) -> MeshArrays:
     """3D Voronoi cells of seeds, clipped to a box or a sphere, as closed convex solids.
 
+    The arguments are voronoi_cell_solids'. Returns one MeshArrays: every cell a closed
+    convex triangle mesh with outward normals; material_indices[f] = index of the seed whose
+    cell face f bounds.
+    """
+    return voronoi_cell_solids(seeds, box, sphere, gap, shrink, sphere_planes, max_cells).mesh()
+
+
+def voronoi_cell_solids(
+    seeds: Any,
+    box: Any = None,
+    sphere: Any = None,
+    gap: float = 0.0,
+    shrink: float = 0.0,
+    sphere_planes: int = 128,
+    max_cells: int = MAX_CELLS,
+) -> VoronoiCells:
+    """3D Voronoi cells of seeds, clipped to a box or a sphere, as closed convex solids.
+
     seeds:         (n, 3) distinct points strictly inside the clip region, 1 <= n <= max_cells.
     box:           ((min x, y, z), (max x, y, z)); default (when sphere is None too) the
                    seeds' bounding box grown by 5 % of its largest side on every side.
     sphere:        ((cx, cy, cz), radius): clip to the circumscribed polyhedron of
                    sphere_planes (8..2000) tangent planes (see module notes).
-    gap:           >= 0, width of the empty gap between neighbouring cells (model units).
-                   A cell whose seed is within gap of a neighbour vanishes (left out).
-    shrink:        in [0, 1): each cell's corners move toward its seed by this fraction.
-    Returns one MeshArrays: every cell a closed convex triangle mesh with outward normals;
-    material_indices[f] = index of the seed whose cell face f bounds.
+    gap:           >= 0, width of the empty gap between neighbouring cells (model units):
+                   every bisector plane of a cell moves gap/2 inward (the clip's planes stay).
+                   A seed keeps its cell whenever that shrunk cell is not empty (its Chebyshev
+                   radius exceeds 1e-9 of the clip's size), even when the seed itself lies
+                   outside it (a neighbour nearer than gap); the others are ``dropped``.
+    shrink:        in [0, 1): each cell's corners move toward its seed by this fraction
+                   (toward the cell's Chebyshev centre when the gap left the seed outside).
+    Returns VoronoiCells (float64; ``.mesh()`` is voronoi_cells' MeshArrays).
     """
     cap = checks.integer(max_cells, "max_cells", 1, 200_000)
     pts = _seeds(seeds, "seeds", (3,), cap)
@@ -190,6 +240,7 @@ def voronoi_cells(
         clip = np.column_stack([dirs, -(dirs @ centre) - radius])
         outside = np.linalg.norm(pts - centre, axis=1) >= radius
         field_name = "sphere"
+        size = 2.0 * radius
     else:
         if box is None:
             lo, hi = pts.min(axis=0), pts.max(axis=0)
@@ -201,16 +252,20 @@ def voronoi_cells(
         clip = np.vstack([np.column_stack([-eye, lo]), np.column_stack([eye, -hi])])
         outside = ((pts <= lo) | (pts >= hi)).any(axis=1)
         field_name = "box"
+        size = float((hi - lo).max())
     if outside.any():
         i = int(np.argmax(outside))
         raise InvalidInput(f"seeds[{i}]", f"must lie strictly inside the {field_name}")
+    d_nn = np.full(n, np.inf)
     if n > 1:
         d_nn, _ = cKDTree(pts).query(pts, k=2)
-        if (d_nn[:, 1] == 0).any():
-            i = int(np.argmax(d_nn[:, 1] == 0))
+        d_nn = d_nn[:, 1]
+        if (d_nn == 0).any():
+            i = int(np.argmax(d_nn == 0))
             raise InvalidInput(f"seeds[{i}]", "repeats another seed; seeds must be distinct")
     # Bisector half-spaces of every Delaunay neighbour pair, both directions, in one pass:
-    # for cell i and neighbour j, u = (p_j - p_i)/|p_j - p_i|: u.x - u.(p_i + p_j)/2 + g/2 <= 0.
+    # for cell i and neighbour j, u = (p_j - p_i)/|p_j - p_i|: u.x - u.(p_i + p_j)/2 + g/2 <= 0
+    # (every normal is a unit vector, so a half-space's slack is a distance).
     e = delaunay_graph_edges(pts) if n > 1 else np.zeros((0, 2), np.int64)
     own = np.concatenate([e[:, 0], e[:, 1]])
     other = np.concatenate([e[:, 1], e[:, 0]])
@@ -221,20 +276,24 @@ def voronoi_cells(
     order = np.argsort(own, kind="stable")
     hs = hs[order]
     starts = np.searchsorted(own[order], np.arange(n + 1))
+    eps = 1e-9 * size
     parts_v: list[np.ndarray] = []
     parts_f: list[np.ndarray] = []
     parts_id: list[int] = []
+    dropped: list[int] = []
     offset = 0
     for i in range(n):
         cell_hs = np.vstack([hs[starts[i] : starts[i + 1]], clip])
-        slack = cell_hs[:, :3] @ pts[i] + cell_hs[:, 3]
-        if (slack >= -1e-12).any():
-            continue  # the gap swallows this cell's seed
+        inside = _interior_point(cell_hs, pts[i], 0.05 * min(d_nn[i], size), eps)
+        if inside is None:
+            dropped.append(i)  # the gap leaves this cell empty
+            continue
         try:
-            corners = HalfspaceIntersection(cell_hs, pts[i]).intersections
+            corners = HalfspaceIntersection(cell_hs, inside).intersections
             hull = ConvexHull(corners)
         except QhullError:
-            continue  # a sliver the gap reduced to nothing
+            dropped.append(i)  # a sliver thinner than Qhull resolves
+            continue
         simp = hull.simplices.astype(np.int64)
         a, b, c = corners[simp[:, 0]], corners[simp[:, 1]], corners[simp[:, 2]]
         flip = np.einsum("ij,ij->i", np.cross(b - a, c - a), hull.equations[:, :3]) < 0
@@ -244,18 +303,40 @@ def voronoi_cells(
         remap[used] = np.arange(len(used))
         v = corners[used]
         if s > 0:
-            v = pts[i] + (1.0 - s) * (v - pts[i])
+            v = inside + (1.0 - s) * (v - inside)
         parts_v.append(v)
         parts_f.append(remap[simp] + offset)
         parts_id.append(i)
         offset += len(v)
     if not parts_v:
         raise InvalidInput("gap", "leaves no cell (gap is wider than the seed spacing)")
-    faces = np.concatenate(parts_f)
     counts = np.array([len(f) for f in parts_f])
-    mesh = MeshArrays.from_faces(np.concatenate(parts_v), faces)
-    mesh.material_indices = np.repeat(np.array(parts_id, np.int32), counts)
-    return mesh
+    return VoronoiCells(
+        vertices=np.concatenate(parts_v),
+        triangles=np.concatenate(parts_f),
+        cell=np.repeat(np.array(parts_id, np.int32), counts),
+        dropped=np.array(dropped, np.int64),
+    )
+
+
+def _interior_point(hs: np.ndarray, seed: np.ndarray, margin: float, eps: float) -> Any:
+    """A point well inside {x : hs[:, :3] @ x + hs[:, 3] <= 0} (unit normals), or None when
+    that polyhedron is empty (Chebyshev radius <= eps): the seed when it lies at least
+    `margin` inside every plane, else the Chebyshev centre (the centre of the largest inscribed
+    ball: max r s.t. a_k.x + r <= -b_k, one small LP, HiGHS)."""
+    slack = -(hs[:, :3] @ seed + hs[:, 3])
+    if slack.min() >= margin:
+        return seed
+    lp = linprog(
+        np.array([0.0, 0.0, 0.0, -1.0]),
+        A_ub=np.column_stack([hs[:, :3], np.ones(len(hs))]),
+        b_ub=-hs[:, 3],
+        bounds=[(None, None)] * 4,
+        method="highs",
+    )
+    if lp.status != 0 or lp.x[3] <= eps:
+        return None
+    return np.asarray(lp.x[:3], np.float64)
 
 
 def cell_volumes(mesh: MeshArrays, n_cells: int | None = None) -> np.ndarray:

@@ -1,5 +1,7 @@
 """State-machine growth with procedural fillets (catalogue, Sez. 11).
 
+The technique: server/catalogue/techniques/state-machine-growth.toml.
+
 The machine has memory (distance travelled) and changes direction only at a threshold:
     STATE 1 (linear): advance along the current direction until `distance` is covered;
     STATE 2 (turn):   turn toward the waypoint's new direction, at once (fillet_steps = 1, a
@@ -49,7 +51,8 @@ def bend_radius(step_length: float, fillet_steps: int, angle: float) -> float:
 
 def fillet_steps_for_radius(radius: float, step_length: float, angle: float) -> int:
     """Smallest N whose fillet radius (bend_radius) is at least `radius` (units) for a turn
-    of `angle` radians with steps of `step_length` (e.g. the aorta's ~30 mm, Sez. 11)."""
+    of `angle` radians with steps of `step_length` (e.g. the aorta's ~30 mm, Sez. 11:
+    server/catalogue/techniques/state-machine-growth.toml)."""
     r = checks.number(radius, "radius", 0.0, lo_open=True)
     d = checks.number(step_length, "step_length", 0.0, lo_open=True)
     a = checks.number(angle, "angle", 0.0, math.pi)

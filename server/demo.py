@@ -26,7 +26,8 @@ def showcase_calls() -> list[tuple[str, dict[str, Any]]]:
         [0.25 * math.sin(2 * math.pi * t), 0.6 * t, 0.12 * math.sin(math.pi * t)]
         for t in (i / (n - 1) for i in range(n))
     ]
-    # The catalogue's coronary taper, 1 - 0.6 t, on a larger vessel.
+    # The catalogue's coronary taper, 1 - 0.6 t, on a larger vessel (recipes/presets.py
+    # coronary_lad; the LAD radius in server/catalogue/techniques/anatomical-heart.toml).
     radii = [0.05 * (1.0 - 0.6 * i / (n - 1)) for i in range(n)]
     knot = []
     for i in range(300):  # (2, 3) torus knot

@@ -2,10 +2,12 @@
 
 Prompts
 - `render_inspect_fix`: the build -> measure -> look -> fix loop, with what each statistic means
-  and how to fix it with a small change (edit_object), plus the catalogue's quality rules.
-- `clarify_request`: the catalogue's opening questions for an ambiguous request (does the form
-  have a spine? variable profiles along it? global influences? a point cloud to connect?),
-  each answer mapped to techniques and tools, with what suggest_technique found.
+  and how to fix it with a small change (edit_object), plus the catalogue's quality rules
+  (QUALITY_RULES below).
+- `clarify_request`: the catalogue's opening questions for an ambiguous request
+  (server/catalogue/index.toml: does the form have a spine? variable profiles along it? global
+  influences? a point cloud to connect?), each answer mapped to techniques and tools, with
+  what suggest_technique found.
 
 Resources
 - `technique://index`: every technique with its keywords and tools.
@@ -106,6 +108,8 @@ def index_page(registered: set[str]) -> str:
     return "\n".join(lines)
 
 
+# The catalogue's REGOLE QUALITÀ as the tools apply them: a selection, numbered 1-4 here (the
+# technique files cite the guide's own numbers, e.g. boolean-cavity.toml's rule 7 is 3 here).
 QUALITY_RULES = """\
 Quality rules (catalogue, REGOLE QUALITÀ):
 1. Parallel transport (rotation-minimizing frames) on every tube or chain along a curve, never
@@ -163,7 +167,8 @@ Work in a render-inspect-fix loop, one small change at a time:
 
 
 def clarify_text(request: str, registered: set[str]) -> str:
-    """The catalogue's opening questions, each answer leading to techniques and tools."""
+    """The catalogue's opening questions (server/catalogue/index.toml), each answer leading to
+    techniques and tools."""
     lines = [
         f"The request is: {request or '(not given)'}",
         "",

@@ -16,7 +16,9 @@ class CoronaryArgs(Contract):
     attractor_count: int = Field(1200, ge=10, le=100_000, description="on the surface")
     attractor_seed: Seed = 0
     attractor_max_height: float = Field(0.66, gt=0, le=1, description="of the height, apex 0")
-    surface_offset: float = Field(0.0015, ge=0, le=0.02, description="outside the surface (m)")
+    surface_offset: float = Field(
+        0.0001, ge=0, le=0.02, description="gap, vessel wall to heart surface (m)"
+    )
     step: PositiveFloat = Field(0.002, le=0.02, description="growth step D (m)")
     influence_radius: PositiveFloat = Field(0.012, description="d_i (m)")
     kill_distance: PositiveFloat = Field(0.004, description="d_k < d_i (m)")
@@ -77,6 +79,11 @@ class CoronaryReport(Record):
     sources: list[str]
     surface_distance_mm: dict[str, float] = Field(
         description="tree nodes' distance to the heart surface (mm): min, median, max"
+    )
+    penetration: dict[str, Any] = Field(
+        description="the tree's mesh vertices against the heart's outer surface, measured: "
+        "max_depth_mm (deepest vertex inside; negative: all outside by that much), "
+        "vertices_inside, fraction_inside, vertices"
     )
 
 

@@ -174,6 +174,7 @@ class ConnectReport(Record):
     clip_volume: float | None = Field(None, description="volume of the clip region (m^3)")
     cells: int | None = Field(None, description="closed cells built")
     cells_dropped: int | None = Field(None, description="seeds whose cell the gap swallowed")
+    dropped_seeds: list[int] | None = Field(None, description="their indices (first 20)")
     cell_volume_total: float | None = Field(None, description="sum of cell volumes (m^3)")
     cell_volume_min: float | None = None
     cell_volume_max: float | None = None
@@ -378,6 +379,9 @@ class Attempt(Record):
     closed_shells: int | None = None
     slivers_removed: int = Field(
         0, description="closed pieces of negligible volume where two surfaces grazed, removed"
+    )
+    repaired: dict[str, Any] | None = Field(
+        None, description="what the position repair did (merged vertices, dissolved faces)"
     )
     voids: int = Field(0, description="enclosed empty pockets (pieces of negative volume)")
 

@@ -1,14 +1,18 @@
 """build_heart: the catalogue's four-chamber heart as one checked, manifold object (metres).
 
-Defaults: recipes.heart (shell after the catalogue's HEART_FRAMES converted to metres,
-chambers within ASE/EACVI 2015 ranges, Lang et al.; overall size after Gray's Anatomy).
+The technique: server/catalogue/techniques/anatomical-heart.toml; the tables: recipes/heart.py.
+
+Presets: recipes.heart.heart_preset. "schematic" (the default): shell after the catalogue's
+HEART_FRAMES converted to metres, chambers placed with ASE/EACVI 2015 walls (Lang et al.),
+overall size after Gray's Anatomy. "adult": chamber volumes and walls within adult CMR/echo
+reference ranges (docs/anatomy.md).
 """
 
 from __future__ import annotations
 
-from pydantic import Field
+from typing import Literal
 
-from recipes.heart import HEART_CHAMBERS, HEART_HEIGHT
+from pydantic import Field
 
 from .base import Contract, Point3, Record
 from .cavity import MAX_CUTTER_SUBDIVISIONS, Color, Name, SemiAxes, Solver
@@ -16,25 +20,26 @@ from .results import ObjectResult
 
 #: The chambers in carving order, as the fields name them (lv_center, lv_semi_axes ...).
 CHAMBER_ORDER = ("LV", "RV", "LA", "RA")
-_C = HEART_CHAMBERS
+_P = "m; None: the preset's"
 
 
 class BuildHeartArgs(Contract):
-    height: float = Field(HEART_HEIGHT, ge=0.02, le=1.0, description="apex to base, m")
+    preset: Literal["schematic", "adult"] = Field("schematic", description="chamber set")
+    height: float | None = Field(None, ge=0.02, le=1.0, description="apex to base, " + _P)
     segments: int = Field(64, ge=16, le=256, description="per loft ring")
     subdivision_levels: int = Field(2, ge=0, le=3, description="Catmull-Clark, before booleans")
     solver: Solver = Field("MANIFOLD", description="boolean")
     cutter_subdivisions: int = Field(
         3, ge=1, le=MAX_CUTTER_SUBDIVISIONS, description="10*4^s+2 vertices"
     )
-    lv_center: Point3 = Field(_C["LV"].center, description="m")
-    lv_semi_axes: SemiAxes = Field(_C["LV"].semi_axes, description="m")
-    rv_center: Point3 = Field(_C["RV"].center, description="m")
-    rv_semi_axes: SemiAxes = Field(_C["RV"].semi_axes, description="m")
-    la_center: Point3 = Field(_C["LA"].center, description="m")
-    la_semi_axes: SemiAxes = Field(_C["LA"].semi_axes, description="m")
-    ra_center: Point3 = Field(_C["RA"].center, description="m")
-    ra_semi_axes: SemiAxes = Field(_C["RA"].semi_axes, description="m")
+    lv_center: Point3 | None = Field(None, description=_P)
+    lv_semi_axes: SemiAxes | None = Field(None, description=_P)
+    rv_center: Point3 | None = Field(None, description=_P)
+    rv_semi_axes: SemiAxes | None = Field(None, description=_P)
+    la_center: Point3 | None = Field(None, description=_P)
+    la_semi_axes: SemiAxes | None = Field(None, description=_P)
+    ra_center: Point3 | None = Field(None, description=_P)
+    ra_semi_axes: SemiAxes | None = Field(None, description=_P)
     strict: bool = Field(True, description="false: warn instead of refuse")
     myocardium_color: Color | None = Field(None, description="RGB(A)")
     endocardium_color: Color | None = Field(None, description="RGB(A)")
@@ -43,14 +48,15 @@ class BuildHeartArgs(Contract):
     name: Name = Field("Heart", description="object")
 
     def chambers(self) -> dict[str, dict[str, tuple[float, float, float]]]:
-        """name -> {center, semi_axes}, as recipes.heart.HeartSpec.with_overrides takes them."""
-        return {
-            ch: {
-                "center": getattr(self, f"{ch.lower()}_center"),
-                "semi_axes": getattr(self, f"{ch.lower()}_semi_axes"),
-            }
-            for ch in CHAMBER_ORDER
-        }
+        """name -> {center, semi_axes} given (None: the preset's), as
+        recipes.heart.HeartSpec.with_overrides takes them."""
+        out: dict[str, dict[str, tuple[float, float, float]]] = {}
+        for ch in CHAMBER_ORDER:
+            for key in ("center", "semi_axes"):
+                value = getattr(self, f"{ch.lower()}_{key}")
+                if value is not None:
+                    out.setdefault(ch, {})[key] = value
+        return out
 
 
 class ChamberReport(Record):
@@ -64,7 +70,7 @@ class ChamberReport(Record):
     verdict: str
     enclosed: bool
     inside: bool = Field(description="the whole chamber lies inside the outer surface")
-    min_wall_mm: float = Field(description="thinnest wall to the outer surface (mm)")
+    min_wall_mm: float = Field(description="thinnest wall to the outer surface, lower bound (mm)")
     min_wall_required_mm: float = Field(description="plausible minimum (ASE/Gray's, mm)")
     wall_ok: bool
     thinnest_at_m: list[float]
@@ -73,6 +79,7 @@ class ChamberReport(Record):
 
 
 class HeartReport(Record):
+    preset: str
     units: str
     height_m: float
     subdivision_levels: int
@@ -85,7 +92,7 @@ class HeartReport(Record):
     shell_volume_ml: float = Field(description="volume inside the outer surface (ml)")
     myocardium_volume_ml: float = Field(description="shell minus the chambers (ml)")
     chambers: dict[str, ChamberReport]
-    septa_mm: dict[str, float] = Field(description="smallest gap between two chambers (mm)")
+    septa_mm: dict[str, float] = Field(description="exact gap between two chambers (mm)")
     materials: dict[str, int] = Field(description="faces per material")
     material_colors: dict[str, list[float]]
     cavity_walls_on_endocardium: bool

@@ -96,7 +96,7 @@ class FramesSummary(Record):
 class ProfileRow(Contract):
     # One ring of the loft: an ellipse at height z_norm * total_height (table units). Also
     # accepted as the catalogue's row [z_norm, rx, ry, offset_x, bump_start_deg, bump_end_deg,
-    # bump_k] (3 to 7 numbers, the missing ones 0).
+    # bump_k] (3 to 7 numbers, the missing ones 0; server/catalogue/techniques/profile-loft.toml).
 
     @model_validator(mode="before")
     @classmethod
@@ -115,7 +115,8 @@ class ProfileRow(Contract):
 
 
 def _heart_rows() -> list[ProfileRow]:
-    """The catalogue's heart table (pydantic copies a mutable default for each call)."""
+    """The catalogue's heart table, recipes/loft.py HEART_PROFILE (pydantic copies a mutable
+    default for each call)."""
     return [ProfileRow.model_validate(list(row)) for row in HEART_PROFILE]
 
 
@@ -289,7 +290,8 @@ class Influence(Contract):
 
 class Waypoint(Contract):
     # Travel `distance`, then turn to `direction`; also accepted as the catalogue's
-    # [distance, direction] or [distance, direction, fillet_steps].
+    # [distance, direction] or [distance, direction, fillet_steps]
+    # (server/catalogue/techniques/state-machine-growth.toml).
 
     @model_validator(mode="before")
     @classmethod
@@ -469,6 +471,7 @@ class ColumnResult(Record):
 
 
 class RunPresetArgs(Contract):
+    # The patterns: recipes/presets.py PRESETS (each with its technique file named there).
     name: Literal["coronary_lad", "dna_three_lines", "lumbar_spine"] = Field(
         description="the catalogue pattern"
     )

@@ -18,7 +18,9 @@ class MeshStats(Record):
     bbox_max: list[float] = Field(description="bounding box maximum corner (m)")
     dimensions: list[float] = Field(description="bounding box size (m)")
     area: float = Field(description="surface area (m^2)")
-    volume: float | None = Field(description="enclosed volume (m^3); null unless watertight")
+    volume: float | None = Field(
+        description="enclosed volume (m^3); null unless every edge has two faces, consistently"
+    )
     boundary_edges: int = Field(description="edges with one face (holes, open ends)")
     non_manifold_edges: int = Field(description="edges with three or more faces")
     non_manifold_vertices: int = Field(description="vertices whose faces form several fans")
@@ -26,10 +28,16 @@ class MeshStats(Record):
     wire_edges: int = Field(description="edges with no face")
     loose_vertices: int
     degenerate_faces: int = Field(description="faces of (near) zero area")
+    coincident_vertices: int = Field(
+        0, description="vertices a merge by position removes (same float32 x, y, z)"
+    )
     parts: int = Field(description="connected pieces")
     closed_shells: int = Field(description="connected pieces that are closed surfaces")
-    is_manifold: bool
-    watertight: bool = Field(description="manifold and closed: computed, not assumed")
+    is_manifold: bool = Field(description="no non-manifold edge or vertex, no coincident vertex")
+    watertight: bool = Field(
+        description="manifold, closed, no zero-area face: on topology and positions, as a file "
+        "reader sees it; computed, not assumed"
+    )
 
 
 class ObjectResult(Record):

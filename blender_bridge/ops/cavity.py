@@ -142,7 +142,9 @@ def add_cavity(req: Request) -> dict[str, Any]:
 @operation("assign_cavity_material", mutating=True, args=AssignCavityMaterialArgs)
 def assign_cavity_material(req: Request) -> dict[str, Any]:
     """Give cavity walls their own material slot: the faces add_cavity recorded (rule
-    'cutter'), or the catalogue's heuristics: normal toward a centre, or below a height."""
+    'cutter'), or the catalogue's heuristics: normal toward a centre, or below a height
+    (recipes/cavity.py cavity_faces_by_normal / cavity_faces_by_height; the technique:
+    server/catalogue/techniques/boolean-cavity.toml)."""
     a: AssignCavityMaterialArgs = req.params
     obj = mesh_target(a.target)
     rule = a.rule

@@ -11,11 +11,12 @@ after the other, each checked:
    Frame (build_heart's): z from the apex (bottom of the bounding box) to the base, left heart
    on +x, front (anterior) on +y; the axis is the bounding box's vertical centre line.
 2. Attractors: area-uniform points on that surface below ``attractor_max_height`` (the
-   ventricles, below the AV groove), pushed ``surface_offset`` outward along the face normal.
+   ventricles, below the AV groove), pushed outward along the face normal to the growth
+   surface: ``surface_offset`` plus the largest radius (the left main's) outside the heart.
 3. Trunks (kinematics): the main arteries as smooth paths through anatomical waypoints given
    as (azimuth, height fraction) in the heart frame (TRUNKS), each waypoint found by casting a
    ray from the axis to the surface; the path is a spline through them, resampled at the
-   growth step and projected onto the offset surface. Left main from the left ostium to its
+   growth step and projected onto the growth surface. Left main from the left ostium to its
    bifurcation (length lm_length); LAD down the anterior interventricular groove to the apex;
    LCX along the left atrioventricular groove; RCA along the right AV groove to the crux,
    then down the posterior interventricular groove (posterior descending: a right-dominant
@@ -24,12 +25,16 @@ after the other, each checked:
    ``sprout_spacing`` as the roots (trunk_steps 0: roots only grow toward attractors), after
    removing the attractors the trunks already reach (within the kill distance), so side
    branches sprout from the trunks toward the tissue farther away; afterwards the trunk links
-   are restored, every grown node is projected onto the offset surface (the vessels lie on
-   the epicardium; the result reports how far) and terminal twigs shorter than
-   ``min_twig_length`` are pruned.
+   are restored, every grown node is projected onto the growth surface and terminal twigs
+   shorter than ``min_twig_length`` are pruned.
 5. Radii: Murray's law (recipes.murray) from the leaves up in three trees (LAD, LCX, RCA)
    scaled to their proximal radii; the left main gets (r_LAD^n + r_LCX^n)^(1/n), so the law
-   holds at every fork including the LM bifurcation. Proximal lumen diameters (Dodge JT Jr,
+   holds at every fork including the LM bifurcation. Then every node is moved along the
+   surface normal to its own radius plus ``surface_offset`` from the heart's surface: each
+   vessel lies ON the epicardium, its wall that gap clear of it, none inside the heart wall
+   (a constant offset put the larger vessels' walls up to 0.8 mm into it: 4 % of the tree's
+   vertices, measured). The result measures it on the mesh (``penetration``: every tree
+   vertex's signed distance to the heart's outer surface along the nearest face's normal). Proximal lumen diameters (Dodge JT Jr,
    Brown BG, Bolson EL, Dodge HT, "Lumen diameter of normal human coronary arteries",
    Circulation 86(1):232-246, 1992): LM 4.5 +/- 0.5 mm, proximal LAD 3.7 +/- 0.4 mm, proximal
    LCX 3.4 +/- 0.5 mm and proximal RCA 3.9 +/- 0.6 mm in right-dominant hearts. With n = 3,
@@ -134,6 +139,19 @@ class Surface:
         q, _ = nearest_on_surface(self.tree, pts)
         return np.linalg.norm(pts - q, axis=1)
 
+    def penetration(self, pts: np.ndarray) -> dict[str, Any]:
+        """How far points (n, 3) lie inside the surface: signed distance along the nearest
+        face's outward normal, negative inside."""
+        q, n = nearest_on_surface(self.tree, np.asarray(pts, np.float64))
+        sd = np.einsum("ij,ij->i", pts - q, n)
+        inside = sd < 0
+        return {
+            "max_depth_mm": float(-sd.min() * 1e3),
+            "vertices_inside": int(inside.sum()),
+            "fraction_inside": float(inside.mean()),
+            "vertices": len(pts),
+        }
+
     def waypoint(self, azimuth_deg: float, h: float, field: str) -> np.ndarray:
         """The surface point seen from the axis at height fraction h in direction azimuth."""
         a = math.radians(azimuth_deg)
@@ -199,7 +217,10 @@ def build_coronary_tree(req: Request) -> dict[str, Any]:
             raise InvalidInput("heart", "encloses no volume: the heart must be a closed surface")
         shell = outer
         heart_desc = f"the outer surface of {heart_obj.name!r}"
-    surf = Surface(shell, a.surface_offset)
+    # Grown on the surface offset by the largest radius (the left main's, by Murray's law);
+    # each node goes to its own radius's distance once the radii are known (step 5).
+    r_lm = (radius["LAD"] ** exponent + radius["LCX"] ** exponent) ** (1.0 / exponent)
+    surf = Surface(shell, a.surface_offset + max(r_lm, *radius.values()))
     if not 0.03 <= surf.height <= 0.5:
         raise InvalidInput(
             "heart", f"is {surf.height:.3g} m tall; a heart in metres is ~0.1-0.15 m (0.03..0.5)"
@@ -266,7 +287,6 @@ def build_coronary_tree(req: Request) -> dict[str, Any]:
     # 5. Murray in three trees (LAD from the bifurcation, LCX, RCA) scaled to their radii;
     # the left main joins LAD and LCX, so Murray's law gives its radius.
     radii = murray_radii(parent, root_radius=[radius[k] for k in order], exponent=exponent)
-    r_lm = (radius["LAD"] ** exponent + radius["LCX"] ** exponent) ** (1.0 / exponent)
     n0 = len(nodes)
     lm_idx = n0 + np.arange(len(lm) - 1)
     nodes = np.vstack([nodes, lm[:-1]])
@@ -277,6 +297,12 @@ def build_coronary_tree(req: Request) -> dict[str, Any]:
     radii = np.concatenate([radii, np.full(len(lm_idx), r_lm)])
     radii[b_idx] = r_lm
     artery = np.concatenate([artery, np.zeros(len(lm_idx), np.int64)])
+    # Each node its radius plus surface_offset outside the surface: no wall inside the heart.
+    q, nrm = nearest_on_surface(surf.tree, nodes)
+    nodes = q + (radii + a.surface_offset)[:, None] * nrm
+    lm = np.vstack([nodes[lm_idx], nodes[b_idx]])
+    bif = lm[-1]
+    trunks = {k: nodes[first[i] : first[i + 1]] for i, k in enumerate(order)}
 
     # 6. Sweep and union: one closed manifold mesh.
     child = np.flatnonzero(parent >= 0)
@@ -336,6 +362,7 @@ def build_coronary_tree(req: Request) -> dict[str, Any]:
             }
         )
     d = surf.distance(nodes) * 1e3
+    pen = surf.penetration(read_mesh(obj).vertices)
     out = object_report(obj)
     out["coronary"] = {
         "heart": heart_desc,
@@ -370,5 +397,6 @@ def build_coronary_tree(req: Request) -> dict[str, Any]:
             "median": float(np.median(d)),
             "max": float(d.max()),
         },
+        "penetration": pen,
     }
     return out

@@ -6,8 +6,10 @@
 - ``connect_points``: a graph between the points of a cloud: plexus (every pair closer than
   d_max), Delaunay (2D surface, 3D edges or the convex hull), Voronoi (closed convex 3D cells
   clipped to a box or a sphere, or the ridge edges), Euclidean MST; the mesh holds the graph's
-  edges (and faces where they exist) and the result carries its statistics, measured on what
-  Blender holds (recipes.plexus / delaunay / voronoi / mst, recipes.graph.graph_stats).
+  edges (and faces where they exist) and the result carries its statistics: the topology as
+  Blender holds it, lengths and cell volumes in float64 from the core's positions (the mesh
+  holds them rounded to float32) (recipes.plexus / delaunay / voronoi / mst,
+  recipes.graph.graph_stats). A seed the Voronoi gap leaves without a cell is listed.
 - ``space_colonization``: a forest grown toward attractors (Runions et al. 2007,
   recipes.colonize) as an edge mesh whose vertices are the tree nodes, with the parent links
   stored as the INT point attribute ``bp_parent`` (-1 for roots), ``bp_root`` (the root each
@@ -28,6 +30,7 @@ from typing import Any
 
 import bpy
 import numpy as np
+from scipy.spatial import cKDTree
 
 from recipes import checks, scatter
 from recipes.colonize import space_colonization as colonize
@@ -41,7 +44,12 @@ from recipes.mst import euclidean_mst
 from recipes.murray import murray_radii, murray_residual
 from recipes.plexus import plexus
 from recipes.spacing import nn_distances
-from recipes.voronoi import cell_volumes, fibonacci_directions, voronoi_cells, voronoi_edges
+from recipes.voronoi import (
+    VoronoiCells,
+    fibonacci_directions,
+    voronoi_cell_solids,
+    voronoi_edges,
+)
 from recipes.voronoi_clip import clip_box, polyhedron_volume
 
 from ..booleans import thick_graph
@@ -150,37 +158,42 @@ def connect_points(req: Request) -> dict[str, Any]:
     pts, source = cloud(a.points_object, a.points, "points_object", "points")
     pfield = "points_object!" if a.points_object is not None else "points"
     extra: dict[str, Any] = {"mode": mode, "source": source, "points": len(pts)}
+    cells: VoronoiCells | None = None
     if mode == "plexus":
         assert a.d_max is not None  # the contract requires it for plexus
         with renamed({"points": pfield}):
             g = plexus(pts, a.d_max, a.max_neighbors, a.neighbor_rule)
-        mesh = g.to_mesh()
+        mesh, nodes64 = g.to_mesh(), g.nodes
         extra.update(output="edges", d_max=a.d_max)
     elif mode == "mst":
         with renamed({"points": pfield}):
             g = euclidean_mst(pts)
-        mesh = g.to_mesh()
+        mesh, nodes64 = g.to_mesh(), g.nodes
         extra.update(output="edges")
     elif mode == "delaunay":
         if dim == 2:
             normal = None if a.normal is None else np.asarray(a.normal, np.float64)
             with renamed({"points": pfield}):
                 mesh = delaunay_2d(pts, normal)
+            nodes64 = pts  # vertex i = points[i]
             extra.update(output="triangles", delaunay_dim=2)
         elif a.hull:
             with renamed({"points": pfield}):
                 mesh = convex_hull(pts)
+            nodes64 = pts[cKDTree(pts).query(mesh.vertices.astype(np.float64))[1]]
             extra.update(output="hull", delaunay_dim=3)
         else:
             with renamed({"points": pfield}):
-                mesh = delaunay_3d_edges(pts).to_mesh()
+                g = delaunay_3d_edges(pts)
+            mesh, nodes64 = g.to_mesh(), g.nodes
             extra.update(output="edges", delaunay_dim=3)
     elif a.voronoi_output == "edges":
         lo, hi = clip_box(pts, a.clip_min, a.clip_max)
         seeds = pts[:, :2] if dim == 2 else pts
         bounds = (lo[:dim], hi[:dim])
         with renamed({"seeds": pfield, "bounds": "clip_min"}):
-            mesh = voronoi_edges(seeds, bounds).to_mesh()
+            g = voronoi_edges(seeds, bounds)
+        mesh, nodes64 = g.to_mesh(), g.nodes
         extra.update(
             output="edges", delaunay_dim=dim, clip={"min": lo.tolist(), "max": hi.tolist()}
         )
@@ -207,24 +220,23 @@ def connect_points(req: Request) -> dict[str, Any]:
             kw = {"sphere": (c, r), "sphere_planes": a.sphere_planes}
         checks.vertex_cap(len(pts) * 20, cap, pfield.rstrip("!"))  # ~14-20 corners a cell
         with renamed({"seeds": pfield, "box": "clip_min", "sphere": "clip_radius"}):
-            mesh = voronoi_cells(pts, gap=a.gap, shrink=a.shrink, **kw)
+            cells = voronoi_cell_solids(pts, gap=a.gap, shrink=a.shrink, **kw)
+        mesh, nodes64 = cells.mesh(), cells.vertices
         extra.update(output="cells", clip=clip_info, clip_volume=clip_volume, gap=a.gap,
                      shrink=a.shrink)  # fmt: skip
     checks.vertex_cap(mesh.n_vertices, cap)
     obj = create_object(name, mesh, recipe=req.recipe())
     if mesh.n_faces:
         obj.data.shade_flat()  # facets (cells, hull, triangulation) read as facets
-    arr = read_mesh(obj)
     out = object_report(obj)
-    out["graph"] = graph_report(arr)
-    if extra.get("output") == "cells":
-        vols = cell_volumes(arr)
-        assert arr.material_indices is not None  # voronoi_cells numbers every cell's faces
-        present = np.unique(arr.material_indices)
-        v = vols[present]
+    out["graph"] = graph_report(read_mesh(obj), nodes64)
+    if cells is not None:
+        present = np.unique(cells.cell)
+        v = cells.volumes(len(pts))[present]
         extra.update(
             cells=len(present),
-            cells_dropped=len(pts) - len(present),
+            cells_dropped=len(cells.dropped),
+            dropped_seeds=cells.dropped[:20].tolist(),
             cell_volume_total=float(v.sum()),
             cell_volume_min=float(v.min()),
             cell_volume_max=float(v.max()),
@@ -292,7 +304,7 @@ def space_colonization(req: Request) -> dict[str, Any]:
     write_point_attribute(obj.data, ROOT_ATTR, res.root.astype(np.int32))
     write_point_attribute(obj.data, BORN_ATTR, res.born.astype(np.int32))
     out = object_report(obj)
-    out["graph"] = graph_report(read_mesh(obj))
+    out["graph"] = graph_report(read_mesh(obj), res.nodes)
     st = dict(res.stats)
     st["branches"] = st.pop("segments")
     st["attractor_source"] = source

@@ -1,6 +1,8 @@
 """build_heart: the catalogue's four-chamber heart in one call, checked (units: metres).
 
-Order (the catalogue's REGOLE QUALITÀ 2: mesh base -> SubSurf (apply) -> Boolean -> materials):
+The technique: server/catalogue/techniques/anatomical-heart.toml (tables: recipes/heart.py).
+
+Order (the catalogue's REGOLE QUALITÀ 2, server/guidance.py QUALITY_RULES: mesh base -> SubSurf (apply) -> Boolean -> materials):
 
 1. the shell: recipes.loft.build_shell through recipes.heart.HEART_SHELL_PROFILE (metres,
    unit=1, closed and capped), z from the apex (0) to the base (height);
@@ -15,8 +17,10 @@ Order (the catalogue's REGOLE QUALITÀ 2: mesh base -> SubSurf (apply) -> Boolea
 5. the result must be ONE watertight object with 1 + 4 closed shells (the outer surface and
    the four cavity walls): with strict, anything else is an error and nothing is left.
 
-Anatomical sources: recipes/heart.py (Lang et al., ASE/EACVI chamber quantification, J Am Soc
-Echocardiogr 28(1), 2015; Gray's Anatomy, 42nd ed.).
+Walls and septa are certified lower bounds (recipes.heart.surface_minimum, ellipsoid_gap): never
+above the true thinnest wall. Anatomical sources: recipes/heart.py (Lang et al., ASE/EACVI
+chamber quantification, J Am Soc Echocardiogr 28(1), 2015; Gray's Anatomy, 42nd ed.); the
+adult preset's reference tables: docs/anatomy.md.
 """
 
 from __future__ import annotations
@@ -31,9 +35,9 @@ from recipes.errors import InvalidInput, ToolError
 from recipes.heart import (
     MATERIALS,
     MIN_WALL,
-    HeartSpec,
     chamber_overlaps,
-    chamber_samples,
+    chambers_inside,
+    heart_preset,
 )
 from recipes.loft import build_shell
 from recipes.measure import mesh_stats
@@ -56,6 +60,8 @@ SOURCES = [
     "in Adults (ASE/EACVI), J Am Soc Echocardiogr 28(1):1-39, 2015",
     "Gray's Anatomy, 42nd ed., the heart (size ~12 x 8-9 x 6 cm, wall thicknesses)",
     "catalogue: LOFT DA PROFILI (HEART_FRAMES), BOOLEAN PER CAVITA' INTERNE (add_cavity)",
+    "adult preset: Hudsmith LE et al., Normal human left and right ventricular and left atrial "
+    "dimensions using SSFP MRI, J Cardiovasc Magn Reson 7:775-782, 2005 (docs/anatomy.md)",
 ]
 CHAMBER_NAMES = {
     "LV": "left ventricle",
@@ -69,36 +75,29 @@ IDENTITY = np.eye(4).tolist()
 def chamber_walls(
     shell: MeshArrays, chambers: dict[str, Any], subdivisions: int = 3
 ) -> dict[str, dict[str, Any]]:
-    """recipes.heart.chambers_inside's report, measured with Blender's BVH tree: for points
-    on each chamber's analytic surface (642 at subdivisions 3), the exact closest point on the
-    closed outer shell; the wall is that distance, signed by the side of the closest face
-    (outward normal: positive inside). O(P log F) instead of the winding number's O(P F),
-    which took 12 s for the subdivided heart; tests check both agree."""
+    """recipes.heart.chambers_inside's report, measured with Blender's BVH tree: the signed
+    distance from a point to the closed outer shell is the exact distance to the closest
+    point (BVHTree.find_nearest), signed by the side of the closest face (outward normal:
+    positive inside). O(P log F) instead of the winding number's O(P F), which took 12 s for
+    the subdivided heart; tests check both agree. The wall is recipes.heart.surface_minimum's
+    certified lower bound of that 1-Lipschitz function over the chamber's analytic surface
+    (branch and bound from 642 samples at subdivisions 3): never above the true thinnest
+    wall, at most recipes.heart.WALL_TOLERANCE below the thinnest wall found."""
     from mathutils import Vector
     from mathutils.bvhtree import BVHTree
 
     F, _ = triangulate(shell)
     tree = BVHTree.FromPolygons(shell.vertices.astype(np.float64).tolist(), F.tolist())
-    out: dict[str, dict[str, Any]] = {}
-    for name, ch in chambers.items():
-        P = chamber_samples(ch, subdivisions)
-        signed = np.empty(len(P))
+
+    def signed(P: np.ndarray) -> np.ndarray:
+        out = np.empty(len(P))
         for i, p in enumerate(P):
             loc, nrm, _idx, dist = tree.find_nearest(Vector(p))
             side = (np.asarray(loc) - p) @ np.asarray(nrm)
-            signed[i] = dist if side >= 0 else -dist
-        i = int(np.argmin(signed))
-        need = MIN_WALL.get(name, 0.002)
-        out[name] = {
-            "inside": bool((signed > 0).all()),
-            "outside_fraction": float((signed <= 0).mean()),
-            "min_wall_m": float(signed[i]),
-            "min_wall_required_m": need,
-            "ok": bool((signed > 0).all() and signed[i] >= need),
-            "thinnest_at": P[i].tolist(),
-            "volume_ml": ch.volume() * 1e6,
-        }
-    return out
+            out[i] = dist if side >= 0 else -dist
+        return out
+
+    return chambers_inside(shell, chambers, subdivisions=subdivisions, signed_distance=signed)
 
 
 def _rgba_list(color: object) -> list[float]:
@@ -121,8 +120,11 @@ def build_heart(req: Request) -> dict[str, Any]:
     )  # fmt: skip
     name = new_name(a.name, "Heart")
     try:
-        spec = HeartSpec().with_overrides(
-            total_height=a.height, segments=a.segments, chambers=a.chambers()
+        base = heart_preset(a.preset)
+        spec = base.with_overrides(
+            total_height=base.total_height if a.height is None else a.height,
+            segments=a.segments,
+            chambers=a.chambers(),
         )
     except InvalidInput as exc:  # chambers.LV.center -> lv_center (the tool's own field)
         parts = exc.field.split(".")
@@ -224,6 +226,7 @@ def build_heart(req: Request) -> dict[str, Any]:
     # The object sits at the origin with no modifiers: st (world space) is its report.
     out = {"name": obj.name, "type": obj.type, "stats": st, "materials": material_names(obj.data)}
     out["heart"] = {
+        "preset": a.preset,
         "units": "metres (1 Blender unit = 1 m); volumes in ml (1 ml = 1e-6 m^3)",
         "height_m": spec.total_height,
         "subdivision_levels": levels,

@@ -1,9 +1,15 @@
 """Kinematic tools: loft shells, helices, grown paths, vertebral columns, catalogue presets.
 
+Where the defaults come from: the heart table recipes/loft.py HEART_PROFILE
+(server/catalogue/techniques/profile-loft.toml), the helices recipes/helix.py HELIX_PRESETS
+(double-helix.toml), the lumbar column recipes/vertebrae.py LUMBAR_PRESET
+(vertebral-column.toml), the presets recipes/presets.py PRESETS (techniques in the same folder).
+
 Every request is validated by its contract (blender_bridge/contracts/kinematic.py) before the
 operation runs, which reads the typed `req.params`; rules that need the scene or the computed
-geometry (a curve exists, the vertex cap) stay here, checked before anything is created; all of them are mutating operations, so a failure part
-way (a Blender refusal, the vertex cap) is rolled back by the dispatch transaction and the
+geometry (a curve exists, the vertex cap) stay here, checked before anything is created; all
+of them are mutating operations, so a failure part way (a Blender refusal, the vertex cap) is
+rolled back by the dispatch transaction and the
 scene is left as it was.
 
 Paths (a grown centre line, helix strands, the column's centre line) become curve objects with

@@ -26,7 +26,7 @@ from ..meshes import get_recipe, read_mesh
 from ..scene import object_named, object_report, objects_named
 
 
-@operation("ping")
+@operation("ping", args=NoArgs)
 def ping(req: Request) -> dict[str, Any]:
     """Liveness and versions."""
     return {
@@ -145,7 +145,7 @@ def _data_collection(data: bpy.types.ID) -> str:
     }.get(data.id_type, "meshes")
 
 
-@operation("memory_stats")
+@operation("memory_stats", args=NoArgs)
 def memory_stats(req: Request) -> dict[str, Any]:
     """Datablock counts per kind and the process's resident memory (leak checks)."""
     kinds = (

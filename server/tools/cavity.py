@@ -6,6 +6,10 @@ automatic fallback when an input is not a closed manifold or MANIFOLD changed no
 volume removed against the cutter's own volume, whether the cavity is enclosed or broke through
 the outer surface, and which faces line it (face attribute ``bp_cavity``, carrying the cavity
 material). The target is replaced atomically: a failed call changes nothing.
+
+The technique: server/catalogue/techniques/boolean-cavity.toml; the rule "subdivide before a
+boolean, never after": server/guidance.py QUALITY_RULES; the face heuristics of
+assign_cavity_material: recipes/cavity.py.
 """
 
 from __future__ import annotations

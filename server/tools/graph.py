@@ -1,5 +1,6 @@
 """Graph tools: scatter_points, connect_points, space_colonization, sweep_graph,
-build_coronary_tree (catalogue Sez. 10.C, 12, 13). Units: metres.
+build_coronary_tree (catalogue Sez. 10.C, 12, 13: server/catalogue/techniques/
+space-colonization.toml, plexus.toml ... graph-loft.toml). Units: metres.
 
 A point cloud is a vertex-only mesh object; a graph is a mesh whose edges are the graph's
 (faces where they exist); a tree also stores its parent links as the point attribute
@@ -120,6 +121,11 @@ def connect_points(env: ToolEnv, args: ConnectArgs) -> Output:
             f"; {c.cells} closed cells, volume {c.cell_volume_total:.6g} of the clip's "
             f"{c.clip_volume:.6g} m^3"
         )
+        if c.cells_dropped:
+            cells += (
+                f"; WARNING: {c.cells_dropped} seed(s) have no cell, the gap {c.gap:g} m "
+                f"empties them (seeds {c.dropped_seeds}): lower the gap or space the seeds"
+            )
     return Output(out, f"{summarize(out)}; {_graph_line(out.graph)}{cells}")
 
 
@@ -210,7 +216,9 @@ def build_coronary_tree(env: ToolEnv, args: CoronaryArgs) -> Output:
     Catalogue Sez. 13, hybrid workflow: 1. `attractor_count` attractors (seed
     `attractor_seed`) on the heart's outer surface below `attractor_max_height` (a fraction
     of the height, apex = 0: the ventricles, below the AV groove where the LCX and RCA
-    trunks run, ~0.62), pushed `surface_offset` (m) outward: vessels lie on the epicardium;
+    trunks run, ~0.62); once Murray's radii are known every node sits its own radius plus
+    `surface_offset` (the gap from vessel wall to heart surface, m) outside the surface, so no
+    vessel is inside the wall (`coronary.penetration` reports the measured depth);
     2. trunks walked along the surface from the ostia at the aortic root: left main
     (`lm_length`, m) -> LAD (anterior interventricular groove to the apex) and LCX (left AV
     groove), RCA (right AV groove, then posterior descending); 3. space colonization

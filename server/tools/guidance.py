@@ -7,7 +7,7 @@ techniques with the keywords that matched, the tools to call and a ready example
 a tool can be called is read from the server's registered tool list at call time: a tool being
 built but not registered yet is "planned", and a `fallback` built from registered tools is
 offered where the catalogue has one. With no match, the catalogue's opening questions come back
-instead.
+instead (server/catalogue/index.toml).
 """
 
 from __future__ import annotations

@@ -1,5 +1,8 @@
 """build_heart: the catalogue's four-chamber heart as one checked, manifold object (metres).
 
+The technique: server/catalogue/techniques/anatomical-heart.toml; the tables: recipes/heart.py;
+the adult preset against published ranges: docs/anatomy.md.
+
 Also `demo_calls()`: the tool calls of the demo's heart scene (build + cut-away preview).
 """
 
@@ -19,6 +22,9 @@ GROUP = "surfaces"
 def build_heart(env: ToolEnv, args: BuildHeartArgs) -> Output:
     """Build the catalogue's four-chamber heart in one call: one manifold object (metres).
 
+    `preset`: "schematic" (default, the catalogue's heart, 13 cm, LV 41 ml) or "adult" (17.2
+    cm; LV 133, RV 139, LA 71, RA 68 ml, walls within adult CMR/echo reference ranges:
+    docs/anatomy.md); `height` and the chamber fields left out take the preset's values.
     Units: metres (1 BU = 1 m), apex at z = 0, base at z = `height` (Gray's: ~12 cm; the
     profile's radii are absolute metres, so only the height stretches and the chambers keep
     their positions), left heart on +x. Order (catalogue rule): lofted shell
@@ -32,8 +38,8 @@ def build_heart(env: ToolEnv, args: BuildHeartArgs) -> Output:
     and any result other than one watertight object with 4 enclosed cavities, are refused;
     strict=false builds anyway and reports warnings. `max_vertices` refuses before building
     when the heart would be larger. Reports per chamber the volume (ml, analytic and
-    carved), the thinnest wall (mm) against the plausible minimum, and the septa between
-    chambers; closed_shells should be 5 (outer surface + 4 cavities). Sources: Lang et al.,
+    carved), the thinnest wall (mm, a certified lower bound: never above the true minimum)
+    against the plausible minimum, and the septa between chambers (exact ellipsoid gaps); closed_shells should be 5 (outer surface + 4 cavities). Sources: Lang et al.,
     ASE/EACVI chamber quantification, J Am Soc Echocardiogr 2015; Gray's Anatomy (42nd ed.).
     Look inside with cutaway_preview.
     """

@@ -11,6 +11,11 @@ Presets, two ways: `run_preset` builds one of the catalogue's recurring patterns
 (coronary_lad, dna_three_lines, lumbar_spine); and the tools carry presets of their own —
 build_shell defaults to the catalogue's heart table, build_helix to B-DNA (or collagen),
 build_vertebral_column to the lumbar column — whose values any explicit field overrides.
+
+Where those values are held: the patterns recipes/presets.py PRESETS; the heart table
+recipes/loft.py HEART_PROFILE (server/catalogue/techniques/profile-loft.toml); the helices
+recipes/helix.py HELIX_PRESETS (double-helix.toml); the lumbar column recipes/vertebrae.py
+LUMBAR_PRESET (vertebral-column.toml); waypoints: state-machine-growth.toml (same folder).
 """
 
 from __future__ import annotations

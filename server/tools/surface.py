@@ -1,4 +1,9 @@
-"""Surfaces: subdivide (Catmull-Clark, applied), shade_smooth, differential_growth."""
+"""Surfaces: subdivide (Catmull-Clark, applied), shade_smooth, differential_growth.
+
+The rule "subdivide before a boolean, never after": server/guidance.py QUALITY_RULES.
+differential_growth's technique (typical growth_rate, iterations, boundary_stiffness):
+server/catalogue/techniques/differential-growth.toml; the model: recipes/growth.py.
+"""
 
 from __future__ import annotations
 

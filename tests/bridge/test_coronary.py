@@ -3,7 +3,7 @@
 On the ellipsoid stand-in and (when the build_heart operation is there) on build_heart's
 heart: the result is a single closed manifold object, Murray's law holds at every fork (the
 left main included, whose radius follows from Dodge's LAD and LCX), the vessels lie on the
-epicardium, and bad input changes nothing.
+epicardium (none inside the heart wall), and bad input changes nothing.
 """
 
 from __future__ import annotations
@@ -33,9 +33,15 @@ def check_tree(res: dict) -> dict:
     assert abs(2 * c["lm_radius_m"] - 0.0045) < 0.0005  # Dodge 1992: LM 4.5 +/- 0.5 mm
     assert sorted(w["root_radii"]) == pytest.approx(sorted([c["lm_radius_m"], rca]))
     assert w["leaf_radius_min"] > 0.0002 and w["radius_max"] == pytest.approx(c["lm_radius_m"])
-    # On the epicardium: every node 1.5 mm outside the surface.
+    # On the epicardium: every node its radius plus the 0.1 mm gap outside the surface (a
+    # constant 1.5 mm, as before, put the wider vessels' walls up to 0.8 mm into the heart),
+    # and no vertex of the tree inside the heart, measured on the mesh.
     d = c["surface_distance_mm"]
-    assert d["median"] == pytest.approx(1.5, abs=1e-3) and d["min"] > 1.0 and d["max"] < 2.0
+    assert d["min"] > (w["leaf_radius_min"] + 0.0001) * 1e3 - 0.05
+    assert d["max"] < (w["radius_max"] + 0.0001) * 1e3 + 0.05
+    pen = c["penetration"]
+    assert pen["vertices_inside"] == 0 and pen["fraction_inside"] == 0.0
+    assert pen["max_depth_mm"] < 0 and pen["vertices"] == s["vertices"]
     assert [a["name"] for a in c["arteries"]] == ["LAD", "LCX", "RCA"]
     assert all(a["branches"] >= 2 and a["length_m"] > 0.05 for a in c["arteries"])
     assert any("Dodge" in src and "1992" in src for src in c["sources"])

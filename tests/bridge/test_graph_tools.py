@@ -179,7 +179,11 @@ def test_voronoi_cells_are_closed_and_fill_the_clip_box(clean) -> None:
     )
     s, c = res["stats"], res["connect"]
     assert c["cells"] == 40 and s["closed_shells"] == 40 and s["parts"] == 40
-    assert s["watertight"] and s["boundary_edges"] == 0 and s["non_manifold_edges"] == 0
+    assert s["boundary_edges"] == 0 and s["non_manifold_edges"] == 0
+    # With no gap, neighbouring cells share their corners' positions: a reader that merges
+    # vertices by position (any STL reader) sees walls with four faces, so the whole is not
+    # watertight, though each of the 40 cells is a closed shell.
+    assert not s["watertight"] and s["coincident_vertices"] > 0
     box = float(np.prod(np.subtract(hi, lo)))
     assert c["clip_volume"] == pytest.approx(box, rel=1e-12)
     assert c["cell_volume_total"] == pytest.approx(box, rel=1e-5)
@@ -207,7 +211,8 @@ def test_voronoi_cells_are_closed_and_fill_the_clip_box(clean) -> None:
          "clip_center": [0, 0, 0], "name": "Ball"},
     )  # fmt: skip
     c = res["connect"]
-    assert res["stats"]["closed_shells"] == c["cells"] == 40 and res["stats"]["watertight"]
+    # No gap: the cells share corner positions, so the whole is not watertight for a reader.
+    assert res["stats"]["closed_shells"] == c["cells"] == 40 and not res["stats"]["watertight"]
     assert c["cell_volume_total"] == pytest.approx(c["clip_volume"], rel=1e-5)
     assert c["clip"]["sphere_volume"] < c["clip_volume"] < 1.03 * c["clip"]["sphere_volume"]
 
@@ -326,7 +331,10 @@ def test_sweep_graph_of_an_mst_by_edges_and_of_a_cyclic_graph_uniformly(clean) -
     )
     res, _ = clean.call(
         "sweep_graph",
-        {"graph_object": "P", "radius_mode": "uniform", "radius": 0.01, "segments": 6},
+        # 12 sides: with 6 or 8 the tubes of this cyclic graph meet at a point somewhere, and
+        # the union is refused as not closed for an outside reader (it was wrongly called
+        # watertight before positions were checked).
+        {"graph_object": "P", "radius_mode": "uniform", "radius": 0.01, "segments": 12},
     )
     s = res["stats"]
     assert s["watertight"] and res["sweep"]["joined"]

@@ -88,7 +88,7 @@ def test_structured_output_stays_declared_with_its_fields_in_the_manual(tools) -
     from server.tools.base import TOOLS
 
     page = tool_page(TOOLS["build_vessel"])
-    assert '"watertight"' in page and "manifold and closed" in page  # MeshStats, described
+    assert '"watertight"' in page and "as a file reader sees it" in page  # MeshStats, described
 
 
 def test_tool_groups_list_only_their_tools() -> None:

@@ -1,0 +1,450 @@
+"""Differential growth of triangle surfaces: :func:`grow_surface`, its longest-edge splits
+and Delaunay flips (model and guarantees: the :mod:`recipes.growth` docstring; the shared
+forces and motion rules: :mod:`recipes.growth_forces`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from . import checks
+from .errors import InvalidInput
+from .growth_forces import (
+    _MAX_SPLIT_ROUNDS,
+    Progress,
+    _clamp,
+    _common,
+    _direction,
+    _grow_rest,
+    _limit_short,
+    _linked,
+    _Noise,
+    _params,
+    _repulsion_forces,
+    _smoothing_forces,
+    _spring_forces,
+    _weights,
+)
+from .mesh import MeshArrays
+from .meshops import check_oriented_manifold, edge_topology, triangle_areas, triangulate
+from .sets import unique
+
+_FLIP_ROUNDS = 3
+
+
+@dataclass
+class SurfaceGrowth:
+    """A grown surface: mesh (triangles), weights (n,) per vertex (new vertices take the
+    mean of the split edge's ends), stats (see :func:`grow_surface`)."""
+
+    mesh: MeshArrays
+    weights: np.ndarray
+    stats: dict[str, Any]
+
+
+def _surface_input(mesh_or_vertices: Any, triangles: Any) -> tuple[np.ndarray, np.ndarray]:
+    if isinstance(mesh_or_vertices, MeshArrays):
+        if triangles is not None:
+            raise InvalidInput("triangles", "give either a MeshArrays or vertices + triangles")
+        X = mesh_or_vertices.vertices.astype(np.float64)
+        F, _ = triangulate(mesh_or_vertices)
+        field = "mesh"
+    else:
+        X = checks.points(mesh_or_vertices, "vertices", min_count=3)
+        if triangles is None:
+            raise InvalidInput("triangles", "needed with a vertex array")
+        F = np.asarray(triangles)
+        if F.ndim != 2 or F.shape[1] != 3 or not np.issubdtype(F.dtype, np.integer):
+            raise InvalidInput("triangles", f"must be (f, 3) integer indices, got {F.shape}")
+        F = F.astype(np.int64)
+        field = "triangles"
+    check_oriented_manifold(F, len(X), field)
+    return X, F
+
+
+def _split_surface(
+    X: np.ndarray,
+    F: np.ndarray,
+    E: np.ndarray,
+    FE: np.ndarray,
+    rest: np.ndarray,
+    extra: list[np.ndarray],
+    s: float,
+    lo: float,
+    room: int,
+) -> tuple[Any, ...] | None:
+    """One round of independent longest-edge bisections (:mod:`recipes.growth` docstring).
+
+    Returns None when nothing is split, else (X, F, E, FE, faces_per_edge, rest, extra,
+    splits, short, changed faces): the new edges' rest lengths are carried by key (unchanged
+    edges keep theirs, halves get half, the new median gets its length clipped to
+    min_length..s).
+    """
+    ln = np.linalg.norm(X[E[:, 1]] - X[E[:, 0]], axis=1)
+    marked = ln > s
+    if not marked.any() or room <= 0:
+        return None
+    ne = len(E)
+    rank = np.empty(ne, np.int64)
+    rank[np.lexsort((np.arange(ne), ln))] = np.arange(ne)
+    rows = np.arange(len(F))
+    local = np.argmax(rank[FE], axis=1)  # (f,) position of each face's longest edge
+    top = FE[rows, local]
+    # an edge qualifies if it is marked and the longest edge of every face around it
+    not_top = np.ones(FE.shape, bool)
+    not_top[rows, local] = False
+    ok = marked.copy()
+    ok[FE[not_top]] = False
+    idx = np.flatnonzero(ok)
+    if len(idx) > room:
+        idx = np.sort(idx[np.argsort(-ln[idx], kind="stable")[:room]])
+        ok = np.zeros(ne, bool)
+        ok[idx] = True
+    n = len(X)
+    new_id = np.full(ne, -1, np.int64)
+    new_id[idx] = n + np.arange(len(idx))
+    a0, a1 = E[idx, 0], E[idx, 1]
+    X = np.concatenate([X, 0.5 * (X[a0] + X[a1])])
+    extra = [np.concatenate([x, 0.5 * (x[a0] + x[a1])]) for x in extra]
+    faces = np.flatnonzero(ok[top])
+    k = local[faces]
+    r = np.arange(len(faces))
+    rot = F[faces][r[:, None], (k[:, None] + np.arange(3)) % 3]  # (a, b, c), split edge a-b
+    m = new_id[top[faces]]
+    a, b, c = rot[:, 0], rot[:, 1], rot[:, 2]
+    F = F.copy()
+    F[faces] = np.stack([a, m, c], axis=1)
+    changed = np.concatenate([faces, len(F) + np.arange(len(faces))])
+    F = np.concatenate([F, np.stack([m, b, c], axis=1)])
+    median = np.linalg.norm(X[m] - X[c], axis=1)
+    short = int((median < lo).sum())
+    # rest lengths of the new edge set, looked up by key (min * n_new + max)
+    n2 = np.int64(len(X))
+    keep = ~ok
+    mid = new_id[idx]
+    keys = np.concatenate(
+        [
+            E[keep, 0] * n2 + E[keep, 1],
+            np.minimum(a0, mid) * n2 + np.maximum(a0, mid),
+            np.minimum(a1, mid) * n2 + np.maximum(a1, mid),
+            np.minimum(m, c) * n2 + np.maximum(m, c),
+        ]
+    )
+    vals = np.concatenate([rest[keep], rest[idx] / 2, rest[idx] / 2, np.clip(median, lo, s)])
+    E2, FE2, count2 = edge_topology(F, len(X))
+    order = np.argsort(keys, kind="stable")
+    keys, vals = keys[order], vals[order]
+    pos = np.searchsorted(keys, E2[:, 0] * n2 + E2[:, 1])
+    return X, F, E2, FE2, count2, vals[pos], extra, len(idx), short, changed
+
+
+def _flip_surface(
+    X: np.ndarray,
+    F: np.ndarray,
+    E: np.ndarray,
+    FE: np.ndarray,
+    count: np.ndarray,
+    rest: np.ndarray,
+    s: float,
+    lo: float,
+    consider: np.ndarray | None = None,
+) -> tuple[Any, ...] | None:
+    """One round of independent Delaunay edge flips (Botsch & Kobbelt 2004 remeshing).
+
+    Interior edge u-v between triangles (u, v, p) and (v, u, q) becomes p-q when the angles
+    at p and q sum to more than pi (the flipped pair is the better-shaped one), the new edge
+    does not exist yet, its length is within min_length..s, and neither new triangle turns
+    against the old ones (no fold). Flipped edges form an independent set (the worst edge of
+    every face around it), so no triangle takes part in two flips. Winding is kept:
+    (u, q, p), (q, v, p). consider: indices of the only edges to test (None: all); the
+    geometric tests are the cost, and after a round only edges of the faces it changed can
+    newly qualify. Returns None when nothing flips, else (F, E, FE, count, rest, flips,
+    changed faces).
+    """
+    ne = len(E)
+    interior = count == 2
+    if consider is not None:
+        only = np.zeros(ne, bool)
+        only[consider] = True
+        interior &= only
+    inner = np.flatnonzero(interior)
+    if len(inner) == 0:
+        return None
+    # the two faces of every interior edge, and the local slot of the edge in each: its
+    # first and last corner slot (linear, no sort)
+    flat = FE.ravel()
+    slots = np.arange(len(flat), dtype=np.int64)
+    first = np.full(ne, len(flat), np.int64)
+    last = np.full(ne, -1, np.int64)
+    np.minimum.at(first, flat, slots)
+    np.maximum.at(last, flat, slots)
+    f1, f2 = first[inner] // 3, last[inner] // 3
+    k1, k2 = first[inner] % 3, last[inner] % 3
+    u = F[f1, k1]
+    v = F[f1, (k1 + 1) % 3]
+    p = F[f1, (k1 + 2) % 3]
+    q = F[f2, (k2 + 2) % 3]
+
+    def angle(at: np.ndarray, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+        a, b = X[x] - X[at], X[y] - X[at]
+        cosv = np.einsum("ij,ij->i", a, b) / np.maximum(
+            np.linalg.norm(a, axis=1) * np.linalg.norm(b, axis=1), 1e-300
+        )
+        return np.arccos(np.clip(cosv, -1.0, 1.0))
+
+    excess = angle(p, u, v) + angle(q, u, v) - np.pi
+    new_len = np.linalg.norm(X[p] - X[q], axis=1)
+    n1 = np.cross(X[v] - X[u], X[p] - X[u])
+    n2 = np.cross(X[u] - X[v], X[q] - X[v])
+    m1 = np.cross(X[q] - X[u], X[p] - X[u])
+    m2 = np.cross(X[v] - X[q], X[p] - X[q])
+    ref = n1 + n2
+    cand = (
+        (excess > 1e-6)
+        & (p != q)
+        & (new_len >= lo)
+        & (new_len <= s)
+        & (np.einsum("ij,ij->i", m1, ref) > 0)
+        & (np.einsum("ij,ij->i", m2, ref) > 0)
+    )
+    n = np.int64(len(X))
+    if cand.any():
+        # edge keys are sorted (edge_topology): a binary search says whether p-q exists
+        ekeys = E[:, 0] * n + E[:, 1]
+        pq = np.minimum(p[cand], q[cand]) * n + np.maximum(p[cand], q[cand])
+        at = np.minimum(np.searchsorted(ekeys, pq), ne - 1)
+        exists = np.zeros(len(cand), bool)
+        exists[cand] = ekeys[at] == pq
+        cand &= ~exists
+    if not cand.any():
+        return None
+    # rank the candidates by (excess, edge index); every other edge ranks below them (-1)
+    c = np.flatnonzero(cand)
+    e = inner[c]
+    rank = np.full(ne, -1, np.int64)
+    rank[e[np.lexsort((e, excess[c]))]] = np.arange(len(c))
+    best = np.max(rank[FE], axis=1)  # per face
+    ok = (rank[e] == best[f1[c]]) & (rank[e] == best[f2[c]])
+    c = c[ok]
+    if len(c) == 0:
+        return None
+    # two flips may still create the same new edge p-q: keep the first of each key
+    key = np.minimum(p[c], q[c]) * n + np.maximum(p[c], q[c])
+    _, first = np.unique(key, return_index=True)
+    c = c[np.sort(first)]
+    F = F.copy()
+    F[f1[c]] = np.stack([u[c], q[c], p[c]], axis=1)
+    F[f2[c]] = np.stack([q[c], v[c], p[c]], axis=1)
+    gone = np.zeros(ne, bool)
+    gone[inner[c]] = True
+    keys = np.concatenate([E[~gone, 0] * n + E[~gone, 1], key[np.sort(first)]])
+    vals = np.concatenate([rest[~gone], np.clip(new_len[c], lo, s)])
+    E2, FE2, count2 = edge_topology(F, len(X))
+    o = np.argsort(keys, kind="stable")
+    pos = np.searchsorted(keys[o], E2[:, 0] * n + E2[:, 1])
+    return F, E2, FE2, count2, vals[o][pos], len(c), np.concatenate([f1[c], f2[c]])
+
+
+def _flips(X, F, E, FE, count, rest, s, lo, stats, faces=None):
+    """Up to _FLIP_ROUNDS rounds of :func:`_flip_surface`; counts flips in stats.
+
+    faces: the only faces whose edges the first round tests (None: every edge; after the
+    vertices moved, any edge may qualify). Each later round tests only the edges of the faces
+    the round before changed.
+    """
+    for _ in range(_FLIP_ROUNDS):
+        consider = None if faces is None else unique(FE[faces].ravel())
+        if consider is not None and len(consider) == 0:
+            break
+        fl = _flip_surface(X, F, E, FE, count, rest, s, lo, consider)
+        if fl is None:
+            break
+        F, E, FE, count, rest, k, faces = fl
+        stats["flips"] += k
+        stats["_flipped"] = True
+    return F, E, FE, count, rest
+
+
+def grow_surface(
+    mesh_or_vertices: Any,
+    triangles: Any = None,
+    *,
+    iterations: int = 50,
+    growth_rate: float = 0.02,
+    rest_length: float | None = None,
+    split_length: float | None = None,
+    min_length: float | None = None,
+    repulsion_radius: float | None = None,
+    attraction: float = 0.5,
+    repulsion: float = 0.5,
+    smoothing: float = 0.1,
+    noise: float = 0.0,
+    noise_scale: float | None = None,
+    direction: Any = None,
+    direction_strength: float = 0.0,
+    boundary_stiffness: float = 0.0,
+    weights: Any = None,
+    time_step: float = 0.5,
+    damping: float = 0.2,
+    max_step: float | None = None,
+    split: bool = True,
+    rebuild_every: int = 1,
+    max_vertices: int | None = None,
+    seed: int = 0,
+    progress: Progress | None = None,
+) -> SurfaceGrowth:
+    """Differential growth of a triangle surface (model, guarantees: :mod:`recipes.growth`).
+
+    mesh_or_vertices: a MeshArrays (polygons are fan-triangulated) or vertices (n, 3) with
+    triangles (f, 3) int; must be an oriented manifold (boundary allowed). Lengths are in the
+    mesh's units: rest_length L (every edge's initial rest length; default: mean input edge
+    length, as the catalogue's target_edge_len: rest_length in
+    server/catalogue/techniques/differential-growth.toml), split_length (default 1.5 L; the
+    upper bound), min_length (default 0.4 * split_length, at most split_length / 2),
+    repulsion_radius (default split_length), max_step per iteration (default min_length / 4).
+    growth_rate g >= 0: every edge's rest length grows by the factor 1 + g * (mean weight of
+    its ends) per iteration, capped at 1.25 * split_length (0: relaxation + repulsion only).
+    attraction, repulsion, noise (x L), direction_strength (x L): force gains; smoothing in
+    [0, 1]: umbrella-operator bending resistance (0 = none; without it noise crumples);
+    noise_scale: the noise wavelength (default 8 L); direction (3,): constant growth bias.
+    boundary_stiffness in [0, 1]: 0 boundary moves freely, 1 boundary pinned (the catalogue
+    multiplies boundary motion by its "stiffness", differential-growth.toml's
+    boundary_stiffness; here stiffness is resistance, motion is
+    scaled by 1 - stiffness). weights (n,) in [0, 1] scale each vertex's motion (0 freezes it).
+    time_step, damping: the integrator (damping in [0, 1), 0 = no momentum).
+    split False: relaxation only (no growth). rebuild_every: repulsion pairs are re-found
+    every k iterations (and after every split), searched with R + 2 k max_step so no pair
+    within R is missed in between. max_vertices: growth stops, reason "max_vertices", when the
+    next split would pass it (default 200,000). seed fixes the noise. progress(iteration,
+    iterations, n_vertices) after each iteration; returning False stops ("cancelled").
+
+    Returns SurfaceGrowth: mesh (float32 vertices, triangles; the first n input vertices keep
+    their indices), weights, stats {iterations, stop_reason, vertices_initial, vertices,
+    faces, splits, short_splits, over_split, min_edge, max_edge, area_initial, area,
+    area_growth, limiter_freezes, rest_length, split_length, min_length, repulsion_radius,
+    max_step}.
+    """
+    X, F = _surface_input(mesh_or_vertices, triangles)
+    n0 = len(X)
+    opts = _common(iterations, attraction, repulsion, noise, direction_strength, time_step,
+                   damping, rebuild_every, max_vertices, seed, progress)  # fmt: skip
+    checks.vertex_cap(n0, opts["max_vertices"], "mesh_or_vertices")
+    E, FE, count = edge_topology(F, n0)
+    L, s, lo, R, step = _params(
+        lengths=np.linalg.norm(X[E[:, 1]] - X[E[:, 0]], axis=1),
+        rest_length=rest_length, split_length=split_length, min_length=min_length,
+        repulsion_radius=repulsion_radius, default_radius=1.0, max_step=max_step,
+    )  # fmt: skip
+    stiff = checks.number(boundary_stiffness, "boundary_stiffness", 0, 1)
+    smooth = checks.number(smoothing, "smoothing", 0, 1)
+    g = checks.number(growth_rate, "growth_rate", 0, 1)
+    w = _weights(weights, n0)
+    rest = np.full(len(E), L)
+    dvec = _direction(direction)
+    scale = (
+        8.0 * L
+        if noise_scale is None
+        else checks.number(noise_scale, "noise_scale", 0, lo_open=True)
+    )
+    field = _Noise(opts["seed"], scale) if opts["noise"] > 0 else None
+    vel = np.zeros_like(X)
+    area0 = float(triangle_areas(X, F).sum())
+    stats: dict[str, Any] = {"splits": 0, "short_splits": 0, "flips": 0, "limiter_freezes": 0}
+    n_it = opts["iterations"]
+    reason = "completed"
+    done = 0
+    pairs = np.zeros((0, 2), np.int64)
+    since = opts["rebuild_every"]
+    topo_changed = True
+    for it in range(1, n_it + 1):
+        n = len(X)
+        if topo_changed:
+            boundary = np.zeros(n, bool)
+            boundary[E[count == 1].ravel()] = True
+            factor = w * np.where(boundary, 1.0 - stiff, 1.0)
+            edge_keys = E[:, 0] * np.int64(n) + E[:, 1]  # sorted by construction
+        if opts["repulsion"] > 0 and (topo_changed or since >= opts["rebuild_every"]):
+            reach = R + 2.0 * step * opts["rebuild_every"]
+            pairs = cKDTree(X).query_pairs(reach, output_type="ndarray").astype(np.int64)
+            if len(pairs):
+                pairs = np.sort(pairs, axis=1)
+                pairs = pairs[~_linked(pairs, edge_keys, n)]
+            since = 0
+        since += 1
+        rest = _grow_rest(rest, g, 0.5 * (w[E[:, 0]] + w[E[:, 1]]), 1.25 * s)
+        force = _spring_forces(X, E, rest, opts["attraction"])
+        force += _repulsion_forces(X, pairs, R, opts["repulsion"])
+        if smooth > 0:
+            force += _smoothing_forces(X, E, smooth)
+        if field is not None:
+            force += (opts["noise"] * L) * field(X)
+        if dvec is not None and opts["direction_strength"] != 0:
+            force += (opts["direction_strength"] * L) * dvec
+        vel = opts["damping"] * vel + opts["time_step"] * factor[:, None] * force
+        vel = _clamp(vel, step)
+        vel, frozen = _limit_short(X, vel, E, lo)
+        stats["limiter_freezes"] += frozen
+        X = X + vel
+        if split:
+            F, E, FE, count, rest = _flips(X, F, E, FE, count, rest, s, lo, stats)
+            topo_changed = stats.pop("_flipped", False)
+            split_faces = []  # face indices stay valid: splits rewrite in place and append
+            for _ in range(_MAX_SPLIT_ROUNDS):
+                room = opts["max_vertices"] - len(X)
+                res = _split_surface(X, F, E, FE, rest, [vel, w, factor], s, lo, room)
+                if res is None:
+                    break
+                X, F, E, FE, count, rest, (vel, w, factor), k, short, changed = res
+                split_faces.append(changed)
+                stats["splits"] += k
+                stats["short_splits"] += short
+                topo_changed = True
+                if len(X) >= opts["max_vertices"]:
+                    reason = "max_vertices"
+                    break
+            if split_faces:
+                # Nothing moved since the flips above: only the split faces' edges can qualify.
+                F, E, FE, count, rest = _flips(
+                    X,
+                    F,
+                    E,
+                    FE,
+                    count,
+                    rest,
+                    s,
+                    lo,
+                    stats,
+                    faces=unique(np.concatenate(split_faces)),
+                )
+                topo_changed = topo_changed or stats.pop("_flipped", False)
+        done = it
+        if reason == "max_vertices":
+            break
+        if progress is not None and progress(it, n_it, len(X)) is False:
+            reason = "cancelled"
+            break
+    ln = np.linalg.norm(X[E[:, 1]] - X[E[:, 0]], axis=1)
+    area = float(triangle_areas(X, F).sum())
+    stats.update(
+        iterations=done,
+        stop_reason=reason,
+        vertices_initial=n0,
+        vertices=len(X),
+        faces=len(F),
+        over_split=int((ln > s).sum()),
+        min_edge=float(ln.min()),
+        max_edge=float(ln.max()),
+        area_initial=area0,
+        area=area,
+        area_growth=area / area0 if area0 > 0 else float("nan"),
+        rest_length=L,
+        split_length=s,
+        min_length=lo,
+        repulsion_radius=R,
+        max_step=step,
+    )
+    return SurfaceGrowth(MeshArrays.from_faces(X, F), w, stats)
