@@ -1,5 +1,8 @@
 """Seeded gradient noise evaluated on whole arrays of points (no mathutils).
 
+(Kept whole, ~520 lines: the lattice, the gradients, the cached cells and the curl share one
+hash and one cell layout; split, each half would need the other's internals.)
+
 - `perlin3`: Ken Perlin's improved noise (Perlin, "Improving Noise", SIGGRAPH 2002): integer
   lattice, a permutation table hashing each cell corner to one of 12 edge-midpoint gradients
   (16 entries, 4 repeated, as in the reference code), quintic fade 6t^5 - 15t^4 + 10t^3 (C2,

@@ -1,5 +1,9 @@
 """`blender-procedural serve --transport http`: MCP over streamable HTTP, behind bearer auth.
 
+(Kept whole, ~530 lines: option parsing, URL and host policy and the app assembly are one
+sequence that decides one thing, which routes exist under which auth; auth itself is
+server/auth.py, the consent page server/consent.py.)
+
 The ASGI app is the SDK's (`MCPServer.streamable_http_app`), served by uvicorn on
 127.0.0.1:8765/mcp by default. Every request to /mcp needs `Authorization: Bearer <token>`,
 where the token is either the static token (BP_HTTP_TOKEN, or generated into

@@ -1,5 +1,8 @@
 """Kinematic tools: loft shells, helices, grown paths, vertebral columns, catalogue presets.
 
+(Kept whole, ~530 lines: run_preset builds its presets with the other five operations' own
+builders, and an ops module may not import another; their pure parts are in recipes/.)
+
 Where the defaults come from: the heart table recipes/loft.py HEART_PROFILE
 (server/catalogue/techniques/profile-loft.toml), the helices recipes/helix.py HELIX_PRESETS
 (double-helix.toml), the lumbar column recipes/vertebrae.py LUMBAR_PRESET
