@@ -33,6 +33,7 @@ from .intersections import (
     sphere_pairs,
     triangles_intersect,
 )
+from .meshops import winding_numbers as winding_numbers_of_mesh
 
 #: Relative rounding margin subtracted from reported distances (times the coordinates' size).
 MARGIN = 1e-9
@@ -154,25 +155,11 @@ def min_pair_distance(
 
 def winding_numbers(points: np.ndarray, tri: np.ndarray) -> np.ndarray:
     """Generalized winding number of each point (p, 3) w.r.t. the triangles (m, 3, 3):
-    sum of solid angles (Van Oosterom & Strackee 1983) / 4 pi; about +-1 inside a closed
-    surface (sign by orientation), 0 outside, for points off the surface."""
-    out = np.zeros(len(points))
-    step = max(1, CHUNK // max(1, len(points)))
-    for lo in range(0, len(tri), step):
-        t = tri[lo : lo + step]
-        a = t[None, :, 0] - points[:, None]
-        b = t[None, :, 1] - points[:, None]
-        c = t[None, :, 2] - points[:, None]
-        la, lb, lc = (np.linalg.norm(x, axis=2) for x in (a, b, c))
-        num = np.einsum("pij,pij->pi", a, np.cross(b, c))
-        den = (
-            la * lb * lc
-            + np.einsum("pij,pij->pi", a, b) * lc
-            + np.einsum("pij,pij->pi", a, c) * lb
-            + np.einsum("pij,pij->pi", b, c) * la
-        )
-        out += 2.0 * np.arctan2(num, den).sum(axis=1)
-    return out / (4.0 * np.pi)
+    about +-1 inside a closed surface (sign by orientation), 0 outside
+    (meshops.winding_numbers on the triangles' own corners)."""
+    tri = np.asarray(tri, np.float64)
+    corners = np.arange(3 * len(tri)).reshape(-1, 3)
+    return winding_numbers_of_mesh(points, tri.reshape(-1, 3), corners)
 
 
 def component_seeds(n_vertices: int, tris: np.ndarray, cap: int = 256) -> np.ndarray:
