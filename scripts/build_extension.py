@@ -6,7 +6,10 @@ What goes in (Blender installs each listed wheel into its extensions site-packag
 - blender_manifest.toml, from the template next to it, with this project's version and the
   wheels below;
 - our own code as a pure-Python wheel (`pip wheel . --no-deps`: recipes, blender_bridge,
-  server), built from a clean copy of the sources so stale build files never leak in;
+  server), built from a clean copy of the sources so stale build files never leak in; it
+  carries the compiled kernels (recipes/native, rebuilt here first: plain C with no Python
+  ABI, so one library serves cp311 and cp313; built for this machine, i.e. linux-x64, the
+  platform the manifest lists; elsewhere the recipes take their numpy paths);
 - the third-party wheels in BUNDLED, each pinned to one exact version, downloaded with
   `--no-deps` (so BUNDLED itself must be closed under their requirements):
   - scipy, which the recipes need (Blender ships numpy but no scipy);
@@ -218,6 +221,11 @@ def project_wheel(cache: Path, dest: Path) -> Path:
             ],
             "downloading setuptools",
         )
+    sys.path.insert(0, str(REPO))
+    from recipes import native
+
+    if native.build() is None:
+        log.warning("no C compiler: the extension ships without its compiled kernels")
     with tempfile.TemporaryDirectory(prefix="bp_wheel_src_") as tmp:
         src = Path(tmp)
         for name in ("pyproject.toml", "README.md"):

@@ -92,6 +92,9 @@ if [ ! -e "$stamp" ]; then
   rm -f .venv/.installed-*
   touch "$stamp"
 fi
+# The compiled kernels (recipes/native): rebuilt when a C source is newer than the library;
+# without a C compiler the numpy paths are used.
+.venv/bin/python -m recipes.native
 # The ray extra (`batch --ray`, tests/e2e/test_batch.py): in CI (BP_REQUIRE_BLENDER=1) or
 # when BP_WITH_RAY=1. About 16 s and 240 MB; a machine that has it skips this.
 if [ "${BP_WITH_RAY:-${BP_REQUIRE_BLENDER:-0}}" = 1 ] \

@@ -1,0 +1,123 @@
+"""Compiled kernels for the loops numpy cannot vectorize (sequential recurrences, hash walks).
+
+Issue 14 asks for a compiled kernel where it wins, shipped for both hosts (the headless venv
+and the GUI extension), with a pure numpy/scipy fallback tested beside it. This package is
+that kernel: plain C (`src/*.c`, C99, no Python or numpy headers), compiled into one shared
+library and called through ctypes with pointers to contiguous numpy arrays. Having no Python
+ABI, one library serves Python 3.11 (Blender 5.0) and 3.13 (Blender 5.2) alike.
+
+- `python -m recipes.native` builds it (scripts/setup.sh runs it; needs a C compiler, `cc`).
+  Flags: -O2, -ffp-contract=off and no -ffast-math, so each float operation is the IEEE one
+  written, in the order written: a kernel that mirrors a Python float loop gives its bits.
+- `lib()` is the loaded library, or None where it was not built or `BP_NATIVE=0`: each caller
+  then takes its numpy path. Tests run both (`tests/core/test_native.py`).
+
+Each kernel's C file says which Python function it mirrors; each caller declares its own
+ctypes signature (`function`).
+"""
+
+from __future__ import annotations
+
+import ctypes
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+HERE = Path(__file__).resolve().parent
+SRC = HERE / "src"
+LIBRARY = HERE / ("bp_kernels.dll" if sys.platform == "win32" else "libbp_kernels.so")
+FLAGS = ["-O2", "-std=c99", "-fPIC", "-shared", "-ffp-contract=off", "-fno-fast-math"]
+
+_lib: ctypes.CDLL | None = None
+_tried = False
+
+
+def enabled() -> bool:
+    """False when BP_NATIVE=0 asks for the numpy paths (tests compare the two)."""
+    return os.environ.get("BP_NATIVE", "1") != "0"
+
+
+def lib() -> ctypes.CDLL | None:
+    """The loaded kernel library, or None (not built, not loadable, or disabled)."""
+    global _lib, _tried
+    if not enabled():
+        return None
+    if not _tried:
+        _tried = True
+        if LIBRARY.exists():
+            try:
+                _lib = ctypes.CDLL(str(LIBRARY))
+            except OSError:
+                _lib = None
+    return _lib
+
+
+def function(name: str, restype: Any, *argtypes: Any) -> Any | None:
+    """The kernel `name` with its ctypes signature set, or None without the library."""
+    library = lib()
+    if library is None:
+        return None
+    fn = getattr(library, name, None)
+    if fn is None:  # a library built before this kernel existed: numpy path until rebuilt
+        return None
+    fn.restype, fn.argtypes = restype, list(argtypes)
+    return fn
+
+
+def ptr(array: np.ndarray, dtype: Any) -> Any:
+    """A pointer to array's data, checked to be C-contiguous of dtype (no silent copy: the
+    kernel may write into it)."""
+    if array.dtype != np.dtype(dtype) or not array.flags.c_contiguous:
+        raise TypeError(f"kernel argument must be C-contiguous {np.dtype(dtype)}")
+    return array.ctypes.data
+
+
+#: ctypes argument types for pointers (arrays are passed as raw addresses).
+P = ctypes.c_void_p
+I64 = ctypes.c_int64
+F64 = ctypes.c_double
+
+
+def sources() -> list[Path]:
+    return sorted(SRC.glob("*.c"))
+
+
+def up_to_date() -> bool:
+    if not LIBRARY.exists():
+        return False
+    built = LIBRARY.stat().st_mtime
+    return all(p.stat().st_mtime <= built for p in sources())
+
+
+def build(compiler: str | None = None, force: bool = False) -> Path | None:
+    """Compile src/*.c into LIBRARY (written beside, then renamed: a reader never loads half a
+    file). Returns the library's path, or None when no compiler is found."""
+    if not force and up_to_date():
+        return LIBRARY
+    cc = compiler or os.environ.get("CC") or shutil.which("cc") or shutil.which("gcc")
+    if cc is None:
+        return None
+    fd, tmp = tempfile.mkstemp(dir=HERE, suffix=LIBRARY.suffix)
+    os.close(fd)
+    try:
+        subprocess.run([cc, *FLAGS, "-o", tmp, *map(str, sources()), "-lm"], check=True, cwd=HERE)
+        os.chmod(tmp, 0o755)
+        os.replace(tmp, LIBRARY)
+    finally:
+        Path(tmp).unlink(missing_ok=True)
+    return LIBRARY
+
+
+def main() -> int:
+    path = build(force="--force" in sys.argv)
+    if path is None:
+        print("native: no C compiler (cc): the numpy paths will be used", file=sys.stderr)
+        return 0
+    print(f"native: {path.name} ({path.stat().st_size // 1024} KiB)")
+    return 0
