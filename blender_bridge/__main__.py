@@ -14,6 +14,47 @@ import os
 import secrets
 import sys
 from pathlib import Path
+from typing import Any
+
+
+def keep_journal(path: Path, restored: Any, settings: Any) -> Any:
+    """Replay the change logs after the restored checkpoint, then take the checkpoint this
+    session's log follows (of the scene as restored and replayed, or of the empty one)."""
+    import bpy
+
+    from . import change_log, journal
+    from .journal_keeper import JournalKeeper
+
+    chain: list[str] = []
+    if restored.objects >= 0:
+        done = change_log.replay(path, restored.token, settings)
+        restored.replayed, restored.logged = done.replayed, done.logged
+        restored.replay_error = done.error
+        restored.objects = len(bpy.context.scene.objects)
+        chain = list(reversed(done.tokens or []))
+        # Whole when nothing failed and the logs walked end with the newest one written.
+        newest = max(change_log.logs(path), key=lambda p: p.stat().st_mtime, default=None)
+        last = change_log.log_path(path, chain[0]) if chain else None
+        restored.complete = done.error is None and (
+            restored.generation == 0 or (newest is not None and newest == last)
+        )
+        if done.logged:
+            logging.info(
+                "replayed %d of %d logged change(s) after the checkpoint",
+                done.replayed,
+                done.logged,
+            )
+    elif change_log.logs(path):
+        # Logs whose checkpoint is gone (every generation damaged): kept aside, not deleted.
+        restored.damaged += [str(journal.set_aside_file(p)) for p in change_log.logs(path)]
+    keeper = JournalKeeper(path, chain)
+    # The restored chain's last log ends with a record naming the new checkpoint only when it
+    # was replayed whole (then an older generation still replays through to here).
+    keeper.log = (
+        change_log.ChangeLog(path, chain[0]) if chain and restored.replay_error is None else None
+    )
+    keeper.checkpoint(link=keeper.log is not None)
+    return keeper
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -57,7 +98,9 @@ def main(argv: list[str] | None = None) -> int:
         allow_code=args.allow_code,
     )
     host = HeadlessHost(token, settings, args.host, args.port)
-    host.journal = Path(args.journal).resolve() if args.journal else None
+    if args.journal:
+        path = Path(args.journal).resolve()
+        host.keeper = keep_journal(path, restored, settings)
     info = {
         "host": host.host,
         "port": host.port,

@@ -157,21 +157,31 @@ class Operation:
     doc: str
     #: The argument contract every request is validated by before the operation runs.
     args: type[BaseModel] | None = None
+    #: Whether running the same request on the same scene makes the same change (seeded, no
+    #: outside state): the headless journal logs such calls (change_log.py) and takes a full
+    #: checkpoint after the others (a file import, open_scene, execute_code).
+    replayable: bool = True
 
 
 REGISTRY: dict[str, Operation] = {}
 
 
 def operation(
-    name: str, mutating: bool = False, args: type[BaseModel] | None = None
+    name: str,
+    mutating: bool = False,
+    args: type[BaseModel] | None = None,
+    replayable: bool = True,
 ) -> Callable[[Callable[[Request], dict[str, Any]]], Callable[[Request], dict[str, Any]]]:
     """Register an operation. Mutating ones run inside a rollback transaction; with `args`
-    (its contract) each request is validated first and the operation reads `req.params`."""
+    (its contract) each request is validated first and the operation reads `req.params`.
+    replayable=False: the operation reads outside state (Operation.replayable)."""
 
     def deco(func: Callable[[Request], dict[str, Any]]) -> Callable[[Request], dict[str, Any]]:
         if name in REGISTRY:
             raise RuntimeError(f"operation {name!r} registered twice")
-        REGISTRY[name] = Operation(name, func, mutating, (func.__doc__ or "").strip(), args)
+        REGISTRY[name] = Operation(
+            name, func, mutating, (func.__doc__ or "").strip(), args, replayable
+        )
         return func
 
     return deco
@@ -237,11 +247,14 @@ def handle(
     settings: Settings,
     after_mutation: Callable[[str], None] | None = None,
     channel: Channel | None = None,
+    on_change: Callable[[Operation, Request, float], None] | None = None,
 ) -> tuple[dict[str, Any], dict[str, Any]]:
     """Run one request; return (reply header, reply attachments). Never raises.
 
     after_mutation: a host's hook, called with the operation's name after a mutating
     operation succeeded (the GUI host pushes one undo step per tool call with it).
+    on_change: the same moment, with the operation, the request (its validated arguments)
+    and its seconds: the headless host's journal logs the change with it.
     channel: the host's way to send this request's progress frames and to hear its cancel
     frame; a request cancelled before it starts is not run.
     """
@@ -275,11 +288,18 @@ def handle(
         return _error_reply(rid, name, exc), {}
     result = dict(result or {})
     result.setdefault("elapsed_ms", round((time.perf_counter() - t0) * 1e3, 3))
-    if op.mutating and after_mutation is not None:
-        try:
-            after_mutation(name)
-        except Exception:  # the change is made and stays: a failed hook must not fail the call
-            log.exception("after_mutation hook failed for %s", name)
+    if op.mutating:
+        # The change is made and stays: a failed hook must not fail the call.
+        if after_mutation is not None:
+            try:
+                after_mutation(name)
+            except Exception:
+                log.exception("after_mutation hook failed for %s", name)
+        if on_change is not None:
+            try:
+                on_change(op, req, time.perf_counter() - t0)
+            except Exception:
+                log.exception("on_change hook failed for %s", name)
     return {"id": rid, "ok": True, "result": result}, req.out_attachments
 
 

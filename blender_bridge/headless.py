@@ -21,11 +21,11 @@ import threading
 import time
 from collections import deque
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Any
 
-from . import dispatch, journal, protocol
+from . import dispatch, protocol
 from .channel import Channel
+from .journal_keeper import JournalKeeper
 
 log = logging.getLogger(__name__)
 
@@ -146,7 +146,8 @@ class HeadlessHost:
         # Connections still before their hello, with when they were accepted (monotonic s).
         self._unauthenticated: dict[socket.socket, float] = {}
         self._pending_lock = threading.Lock()
-        self.journal: Path | None = None
+        #: The journal (checkpoints and change log), set by the entry point; None: none kept.
+        self.keeper: JournalKeeper | None = None
         self._dirty = False
 
     # -- socket side (threads) -------------------------------------------------------------
@@ -286,28 +287,23 @@ class HeadlessHost:
     def _mark_dirty(self, op_name: str) -> None:
         self._dirty = True
 
-    def _save_journal(self) -> None:
-        """Save the scene after completed changes (nothing is lost if we crash later)."""
-        if self.journal is None:
-            return
-        try:
-            journal.save(self.journal)
-        except Exception:  # a failed save must not fail calls that already succeeded
-            log.exception("journal save failed")
-
     def run(self) -> None:
         """Drain the queue on this (the main) thread until a shutdown request arrives.
 
-        Group commit: the requests already waiting are run as one batch, the journal is saved
-        once if any of them changed the scene, and only then are their replies released, so a
-        reply always means "done and saved" while bursts from several clients cost one save.
+        Group commit: the requests already waiting are run as one batch, their changes are
+        made durable once (one flush of the change log, or a checkpoint: journal_keeper.py),
+        and only then are their replies released, so a reply always means "done and saved"
+        while bursts from several clients cost one flush.
         """
         self.start()
+        keeper = self.keeper
         try:
             while not self.stopping.is_set():
                 try:
                     batch = [self.jobs.get(timeout=0.05)]
                 except queue.Empty:
+                    if keeper is not None:
+                        keeper.idle()
                     continue
                 while len(batch) < MAX_BATCH:
                     try:
@@ -319,10 +315,18 @@ class HeadlessHost:
                     job.reply = dispatch.handle(
                         job.header, job.attachments, self.settings,
                         after_mutation=self._mark_dirty, channel=job.channel,
+                        on_change=keeper.note if keeper is not None else None,
                     )  # fmt: skip
-                if self._dirty:
-                    self._save_journal()
+                if keeper is not None:
+                    if self._dirty:
+                        keeper.commit()
+                    else:
+                        keeper.touch()
                 for job in batch:
                     job.done.set()
+                if keeper is not None and self._dirty:
+                    keeper.after_replies()
         finally:
+            if keeper is not None:
+                keeper.close()
             self.listener.close()

@@ -34,6 +34,9 @@ GENERATIONS = 3  # journal files kept per session: the newest and the two before
 KEEP_SESSIONS = 5  # previous sessions' journals kept by `prune` (the newest ones)
 MAX_AGE_DAYS = 14.0  # older journals (and damaged files) are pruned whatever their rank
 DAMAGED = ".damaged-"
+#: The scene property that carries a checkpoint's token inside its .blend, set only while it
+#: is saved: it pairs the file with its change log (change_log.py), whatever its name is now.
+TOKEN_PROPERTY = "bp_journal_token"
 _TAIL = 64  # bytes at the end of a .blend where its ENDB block header must be
 
 
@@ -46,6 +49,11 @@ class Restored:
     generation: int | None = None  # 0 = the newest save, 1 = the one before, ...
     saved_at: float | None = None
     damaged: list[str] = field(default_factory=list)  # files moved aside, new names
+    token: str | None = None  # the checkpoint's token: its change log follows it
+    replayed: int = 0  # changes replayed from the change logs after the checkpoint
+    logged: int = 0  # changes the logs held (replayed + the one that failed + any after it)
+    replay_error: str | None = None  # why replaying stopped early (None: all replayed)
+    complete: bool = False  # as after the last completed change (the newest log replayed)
 
     def as_dict(self) -> dict[str, Any]:
         return asdict(self)
@@ -90,18 +98,30 @@ def _fsync_dir(folder: Path) -> None:
         os.close(fd)
 
 
-def save(path: Path) -> None:
+def save(path: Path, token: str | None = None, before_rename: Any = None) -> None:
     """Save the current scene as the newest generation of `path` (copy=True: the session keeps
-    no filepath). Write, fsync, shift the older generations, rename; 0600 throughout."""
+    no filepath). Write, fsync, shift the older generations, rename; 0600 throughout.
+
+    token: carried inside the file (TOKEN_PROPERTY on the scene, removed again once written),
+    naming the change log that follows this checkpoint. before_rename: called once the file
+    is durable, before it replaces the newest generation (the host closes the previous log
+    there with a record naming this token)."""
     import bpy
 
     folder = private_dir(path.parent)
     # Unpredictable, in a folder nobody else can write: no planted file or symlink to follow.
     tmp = folder / f".{path.stem}.{secrets.token_hex(8)}.tmp.blend"
+    scene = bpy.context.scene if token is not None else None
     try:
-        bpy.ops.wm.save_as_mainfile(
-            filepath=str(tmp), copy=True, check_existing=False, compress=False
-        )
+        if scene is not None:
+            scene[TOKEN_PROPERTY] = token
+        try:
+            bpy.ops.wm.save_as_mainfile(
+                filepath=str(tmp), copy=True, check_existing=False, compress=False
+            )
+        finally:
+            if scene is not None and TOKEN_PROPERTY in scene:
+                del scene[TOKEN_PROPERTY]
         fd = os.open(tmp, os.O_RDONLY | os.O_NOFOLLOW)
         try:
             if not stat.S_ISREG(os.fstat(fd).st_mode):
@@ -112,6 +132,8 @@ def save(path: Path) -> None:
             os.close(fd)
         if not looks_complete(tmp):
             raise OSError(f"Blender wrote an incomplete journal file {tmp}")
+        if before_rename is not None:
+            before_rename()
         for gen in range(GENERATIONS - 1, 0, -1):  # oldest first: each rename is atomic
             older = generation_path(path, gen - 1)
             if older.exists():
@@ -128,6 +150,14 @@ def set_aside(path: Path, gen: int) -> Path:
     aside = path.with_name(f"{path.stem}.{gen}{DAMAGED}{stamp}-{secrets.token_hex(2)}.blend")
     os.replace(generation_path(path, gen), aside)
     log.warning("journal %s is damaged: moved aside to %s", generation_path(path, gen), aside)
+    return aside
+
+
+def set_aside_file(path: Path) -> Path:
+    """Move any other journal file (a change log) aside: NAME.damaged-<time>.<suffix>."""
+    stamp = time.strftime("%Y%m%d-%H%M%S")
+    aside = path.with_name(f"{path.stem}{DAMAGED}{stamp}-{secrets.token_hex(2)}{path.suffix}")
+    os.replace(path, aside)
     return aside
 
 
@@ -150,6 +180,7 @@ def restore(path: Path) -> Restored:
             except RuntimeError as exc:  # "Missing DNA block" and other read failures
                 log.warning("cannot open journal %s: %s", candidate, exc)
             else:
+                result.token = _take_token(bpy)
                 result.objects = len(bpy.context.scene.objects)
                 result.path, result.generation = str(candidate), gen
                 result.saved_at = candidate.stat().st_mtime
@@ -160,6 +191,17 @@ def restore(path: Path) -> Restored:
                 return result
         result.damaged.append(str(set_aside(path, gen)))
     return result
+
+
+def _take_token(bpy: Any) -> str | None:
+    """The checkpoint token a restored file carries, removed from its scene (it was never
+    part of the user's scene: set only while the file was written)."""
+    token = None
+    for scene in bpy.data.scenes:
+        if TOKEN_PROPERTY in scene:
+            token = str(scene[TOKEN_PROPERTY])
+            del scene[TOKEN_PROPERTY]
+    return token
 
 
 # --- the server's side: previous sessions, pruning (no Blender needed) ---------------------
@@ -228,7 +270,7 @@ def prune(
     for rank, head in enumerate(heads):
         if rank >= keep or head.stat().st_mtime < cutoff:
             doomed += [p for p in folder.glob(f"{head.stem}.*") if p.name not in protected]
-    for p in folder.glob(f"session-*{DAMAGED}*.blend"):
+    for p in folder.glob(f"session-*{DAMAGED}*"):
         if p.stat().st_mtime < cutoff and p not in doomed:
             doomed.append(p)
     # Half-written saves (`.NAME.<random>.tmp.blend`, Blender's `...@`) of a process that died

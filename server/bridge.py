@@ -21,7 +21,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-from blender_bridge import journal, protocol
+from blender_bridge import change_log, journal, protocol
 
 from .bridge_client import BridgeClient, BridgeConnectionError, BridgeError
 from .config import Settings
@@ -80,10 +80,18 @@ class BridgeProcess:
         folder = journal.private_dir(self.journal.parent)
         found = journal.newest_readable(folder, exclude=self.journal)
         if found is not None:
-            tmp = folder / f".{self.journal.stem}.{secrets.token_hex(4)}.adopt"
-            shutil.copy2(found, tmp)
-            os.chmod(tmp, 0o600)
-            os.replace(tmp, self.journal)
+            # The checkpoint and its session's change logs (the changes after it), under
+            # this session's name: NAME.<token>.log follows the file carrying <token>.
+            head = found.with_name(found.name.split(".", 1)[0] + found.suffix)
+            copies = [(found, self.journal)] + [
+                (p, change_log.log_path(self.journal, p.name.split(".")[1]))
+                for p in change_log.logs(head)
+            ]
+            for src, dst in copies:
+                tmp = folder / f".{self.journal.stem}.{secrets.token_hex(4)}.adopt"
+                shutil.copy2(src, tmp)
+                os.chmod(tmp, 0o600)
+                os.replace(tmp, dst)
             self.previous = found
             log.info("serve --restore: reopening %s", found)
         else:
@@ -114,7 +122,7 @@ class BridgeProcess:
                 str(journal.set_aside(self.journal, g))
                 for g in range(journal.GENERATIONS)
                 if journal.generation_path(self.journal, g).exists()
-            ]
+            ] + [str(journal.set_aside_file(p)) for p in change_log.logs(self.journal)]
             log.error("bridge died reopening its journal (%s); moved aside: %s", exc, aside)
             self._start(False)
             self.restore["damaged"] = aside + list(self.restore.get("damaged", []))
@@ -209,10 +217,26 @@ class BridgeProcess:
             else "an unknown time"
         )
         gen = r.get("generation") or 0
-        which = "the last completed change" if gen == 0 else f"{gen} save(s) before the last"
+        replayed, logged = int(r.get("replayed") or 0), int(r.get("logged") or 0)
+        error = r.get("replay_error")
+        if r.get("complete", gen == 0):
+            which = "the last completed change"
+        elif error is None:
+            which = f"{gen} save(s) before the last" + (
+                f" and {replayed} change(s) after it" if replayed else ""
+            )
+        else:
+            which = f"{replayed} of the {logged} change(s) logged after its save"
+        source = f"from {r.get('path')} saved at {when}"
+        if gen:
+            source += f" ({gen} save(s) before the last: the newer ones were damaged)"
+        if logged:
+            source += f", then {replayed} later change(s) replayed from the change log"
+        if error is not None:
+            source += f"; replaying the next one failed ({error})"
         return (
             f"the scene was restored as it was after {which} ({self.restored} object(s)), "
-            f"from {r.get('path')} saved at {when}.{aside}"
+            f"{source}.{aside}"
         )
 
     def alive(self, grace: float = 0.0) -> bool:

@@ -58,7 +58,7 @@ def _jsonable(value: Any) -> tuple[Any, bool]:
     return value, False
 
 
-@operation("execute_code", mutating=True, args=ExecuteCodeArgs)
+@operation("execute_code", mutating=True, args=ExecuteCodeArgs, replayable=False)
 def execute_code(req: Request) -> dict[str, Any]:
     """Run the snippet with bpy; return the tail of its stdout, `result`, objects added and
     removed (the first MAX_NAMES of each, and their counts)."""

@@ -37,7 +37,7 @@ from ..meshes import create_object, mesh_arrays, set_recipe, write_point_attribu
 from ..scene import new_name, object_report
 
 
-@operation("import_file", mutating=True, args=ImportArgs)
+@operation("import_file", mutating=True, args=ImportArgs, replayable=False)
 def import_file(req: Request) -> dict[str, Any]:
     """Read a mesh or skeleton file under the output or an import directory into one object."""
     a: ImportArgs = req.params

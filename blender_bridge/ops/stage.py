@@ -115,7 +115,7 @@ def add_light(req: Request) -> dict[str, Any]:
     }
 
 
-@operation("open_scene", mutating=True, args=OpenSceneArgs)
+@operation("open_scene", mutating=True, args=OpenSceneArgs, replayable=False)
 def open_scene(req: Request) -> dict[str, Any]:
     """Open a .blend under the output directory in place of the current scene."""
     a: OpenSceneArgs = req.params

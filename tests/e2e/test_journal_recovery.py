@@ -18,7 +18,7 @@ import numpy as np
 import pytest
 from mcp import ClientSession, StdioServerParameters, stdio_client
 
-from blender_bridge import journal
+from blender_bridge import change_log, journal
 from server.bridge import Bridge
 from server.bridge_client import BridgeError
 from server.config import Settings
@@ -50,6 +50,14 @@ def _names(b: Bridge) -> list[str]:
     return sorted(o["name"] for o in b.call("scene_info")[0]["objects"])
 
 
+def _crash_message(b: Bridge) -> str:
+    """The message of the call that meets the killed bridge (bridge_crashed, restarted)."""
+    with pytest.raises(BridgeError) as exc:
+        b.call("scene_info")
+    assert exc.value.etype == "bridge_crashed"
+    return exc.value.message
+
+
 def _kill(b: Bridge) -> int:
     pid = int(b.call("ping")[0]["pid"])
     os.kill(pid, signal.SIGKILL)
@@ -58,10 +66,20 @@ def _kill(b: Bridge) -> int:
     return pid
 
 
+def _settle(path: Path, generations: int, timeout: float = 30.0) -> None:
+    """Wait for the idle checkpoint that makes `generations` journal files (BP_JOURNAL_IDLE_S
+    is short in these tests)."""
+    deadline = time.monotonic() + timeout
+    while len(journal.generations(path)) < generations:
+        assert time.monotonic() < deadline, journal.generations(path)
+        time.sleep(0.05)
+
+
 def test_a_cut_journal_falls_back_a_generation_and_never_loops(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch, private_tmp: Path
 ) -> None:
     require_blender()
+    monkeypatch.setenv("BP_JOURNAL_IDLE_S", "0.2")
     # Secrets of the HTTP front door: the Blender child must not inherit them (issue 15 item 7).
     monkeypatch.setenv("BP_HTTP_TOKEN", "h" * 40)
     monkeypatch.setenv("BP_OAUTH_PASSPHRASE", "the owner's passphrase")
@@ -69,19 +87,23 @@ def test_a_cut_journal_falls_back_a_generation_and_never_loops(
     b = Bridge(_settings(tmp_path))
     try:
         b.call("build_vessel", {"spine": SPINE, "name": "First"})
-        b.call("build_vessel", {"spine": SPINE, "name": "Second"})
         assert b.process is not None and b.process.proc is not None
+        path = b.process.journal
+        _settle(path, 2)  # the empty scene at start, then the idle checkpoint after First
+        b.call("build_vessel", {"spine": SPINE, "name": "Second"})
+        _settle(path, 3)
         env = Path(f"/proc/{b.process.proc.pid}/environ").read_bytes().split(b"\0")
         names = {e.split(b"=", 1)[0] for e in env}
         assert b"BP_TOKEN" in names
         assert not names & {b"BP_HTTP_TOKEN", b"BP_OAUTH_PASSPHRASE", b"BP_BRIDGE_TOKEN"}
 
-        # The scene is the user's: folder 0700, every journal generation 0600, logs 0600.
-        path = b.process.journal
+        # The scene is the user's: folder 0700, every journal generation and change log 0600,
+        # the bridge's log 0600.
         gens = journal.generations(path)
-        assert len(gens) == 2  # after First, after Second
+        logs = change_log.logs(path)
+        assert len(gens) == 3 and len(logs) == 2  # the change logs after the start, after First
         assert stat.S_IMODE(path.parent.stat().st_mode) == 0o700
-        assert all(stat.S_IMODE(p.stat().st_mode) == 0o600 for p in gens)
+        assert all(stat.S_IMODE(p.stat().st_mode) == 0o600 for p in gens + logs)
         assert stat.S_IMODE((tmp_path / "logs" / "bridge.log").stat().st_mode) == 0o600
         assert stat.S_IMODE((tmp_path / "logs").stat().st_mode) == 0o700
 
@@ -90,14 +112,14 @@ def test_a_cut_journal_falls_back_a_generation_and_never_loops(
         with open(path, "r+b") as f:
             f.truncate(size // 2)
         old_pid = _kill(b)
-        with pytest.raises(BridgeError) as exc:
-            b.call("scene_info")
-        msg = exc.value.message
-        assert exc.value.etype == "bridge_crashed"
-        assert "1 save(s) before the last" in msg and "saved at" in msg, msg
+        msg = _crash_message(b)
+        # The fallback is the generation before (after First), then its change log, which
+        # holds Second: nothing is lost. The damaged file is kept whole.
+        assert "as it was after the last completed change" in msg, msg
+        assert "1 save(s) before the last: the newer ones were damaged" in msg, msg
+        assert "1 later change(s) replayed from the change log" in msg and "saved at" in msg, msg
         assert "moved aside" in msg and ".0.damaged-" in msg, msg
-        # The fallback is the generation before: First only; the damaged file is kept whole.
-        assert _names(b) == ["First"]
+        assert _names(b) == ["First", "Second"]
         aside = list(path.parent.glob(f"{path.stem}.0.damaged-*.blend"))
         assert len(aside) == 1 and aside[0].stat().st_size == size // 2
         pid = int(b.call("ping")[0]["pid"])
@@ -105,7 +127,7 @@ def test_a_cut_journal_falls_back_a_generation_and_never_loops(
         # No restart loop: the same bridge answers call after call and saves good journals.
         b.call("build_vessel", {"spine": SPINE, "name": "Third"})
         assert int(b.call("ping")[0]["pid"]) == pid
-        assert journal.looks_complete(path) and _names(b) == ["First", "Third"]
+        assert journal.looks_complete(path) and _names(b) == ["First", "Second", "Third"]
 
         # Every generation damaged: an empty scene, said so, and still no loop.
         for p in journal.generations(path):
@@ -140,7 +162,7 @@ def test_serve_restore_reopens_the_previous_session_and_prunes_old_ones(tmp_path
     # That session's server was this test process, which still runs: name its journal as an
     # exited server's would be (journals of live processes are never an "earlier session").
     previous = folder / ours.name.replace(f"session-{os.getpid()}-", "session-99999999-")
-    for gen in journal.generations(ours):
+    for gen in journal.generations(ours) + change_log.logs(ours):
         gen.rename(folder / gen.name.replace(ours.stem, previous.stem))
 
     fresh = Bridge(_settings(tmp_path))  # without --restore: a new, empty scene
@@ -200,3 +222,71 @@ def test_prune_keeps_the_newest_sessions_and_the_current_one(tmp_path: Path) -> 
     assert len(gone) == 9
     # `serve --restore` takes the newest earlier session's journal, never a live one's.
     assert journal.newest_readable(tmp_path, exclude=current) is None  # none is a whole .blend
+
+
+def _state(b: Bridge) -> dict[str, object]:
+    """Every object's name, statistics and placement: what a replay must reproduce."""
+    out: dict[str, object] = {}
+    for o in b.call("scene_info")[0]["objects"]:
+        info = b.call("scene_info", {"name": o["name"]})[0]["object"]
+        out[o["name"]] = {k: info.get(k) for k in ("stats", "location", "materials")}
+    return out
+
+
+def test_changes_after_the_checkpoint_are_logged_and_replayed_after_a_kill(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, private_tmp: Path
+) -> None:
+    """Between checkpoints a call costs one append to the change log, not a save of the
+    scene; a killed bridge comes back with every answered change, by replaying the log (a
+    cut record at its end is ignored). A call that reads outside state takes a checkpoint."""
+    require_blender()
+    monkeypatch.setenv("BP_JOURNAL_IDLE_S", "3600")  # no idle checkpoint in this test
+    b = Bridge(_settings(tmp_path))
+    try:
+        b.call("build_vessel", {"spine": SPINE, "name": "A"})
+        assert b.process is not None
+        path = b.process.journal
+        size_at_start = path.stat().st_size
+        mtime_at_start = path.stat().st_mtime_ns
+        b.call("scatter_points", {"count": 3000, "seed": 7, "name": "Cloud"})
+        b.call("build_vessel", {"spine": SPINE, "name": "B", "radius": 0.3})
+        b.call("transform_object", {"objects": ["B"], "location": [0.5, 0, 0]})
+        b.call("combine_objects", {"objects": ["A", "B"], "operation": "union", "name": "AB"})
+        b.call("set_material", {"objects": ["AB"], "material": "Red", "color": [1, 0, 0]})
+        b.call("transform_object", {"objects": ["Cloud"], "copies": 2, "location": [3, 0, 0]})
+        # Only the start's checkpoint so far: no call saved the scene, each appended a record.
+        assert len(journal.generations(path)) == 1
+        assert path.stat().st_mtime_ns == mtime_at_start and path.stat().st_size == size_at_start
+        (log,) = change_log.logs(path)
+        assert [e.op for e in change_log.read(log)] == [
+            "build_vessel", "scatter_points", "build_vessel", "transform_object",
+            "combine_objects", "set_material", "transform_object",
+        ]  # fmt: skip
+        before = _state(b)
+        assert set(before) == {"AB", "Cloud", "Cloud.001", "Cloud.002"}
+
+        # A record cut short (a crash mid-append, before its reply) is ignored.
+        with open(log, "ab") as f:
+            f.write(change_log.change_record("build_vessel", {"spine": SPINE}, {})[:40])
+        _kill(b)
+        msg = _crash_message(b)
+        assert "as it was after the last completed change (4 object(s))" in msg, msg
+        assert "then 7 later change(s) replayed from the change log" in msg, msg
+        assert _state(b) == before
+
+        # The restart took a checkpoint of the replayed scene; a file import (outside state)
+        # is not logged but saved, so the journal holds it without its file.
+        gens = len(journal.generations(path))
+        (tmp_path / "part.obj").write_text(
+            "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 3 2\nf 1 2 4\nf 2 3 4\nf 1 4 3\n"
+        )
+        b.call("import_file", {"path": "part.obj", "name": "Part"})
+        assert len(journal.generations(path)) == min(gens + 1, journal.GENERATIONS)
+        (tmp_path / "part.obj").unlink()
+        b.call("transform_object", {"objects": ["Part"], "location": [0, 0, 2]})
+        after = _state(b)
+        _kill(b)
+        _crash_message(b)
+        assert _state(b) == after
+    finally:
+        b.stop()
