@@ -8,6 +8,10 @@ bridge's own round trip in the same process.
    call, the result model, the reply).
 Both on an empty scene, after warm-up calls; p50 / p90 / best of `--calls` calls, in ms.
 
+And the first call: from launching `serve` to the first answer, with Blender started at once
+(the default: while the client initializes and lists the tools) and at the first call
+(BP_PRESTART=0), median of `--first` launches.
+
     .venv/bin/python benchmarks/bench_round_trip.py [--calls 200]
 """
 
@@ -78,10 +82,50 @@ def over_stdio(calls: int, out: Path) -> list[float]:
     return anyio.run(go)
 
 
+def first_call(out: Path, prestart: bool, think: float = 0.0) -> tuple[float, float, float]:
+    """Seconds from launching `serve` to: initialize answered, tools listed, and the first
+    scene_info's own wait (called `think` s after the listing, as a model reads it)."""
+    env = {k: v for k, v in os.environ.items() if not k.startswith("BP_")}
+    env["BP_PRESTART"] = "1" if prestart else "0"
+    params = StdioServerParameters(
+        command=sys.executable, args=["-m", "server", "serve", "--out-dir", str(out)], env=env
+    )
+
+    async def go() -> tuple[float, float, float]:
+        t0 = time.perf_counter()
+        async with stdio_client(params) as (read, write), ClientSession(read, write) as c:
+            await c.initialize()
+            t_init = time.perf_counter() - t0
+            await c.list_tools()
+            t_list = time.perf_counter() - t0
+            await anyio.sleep(think)
+            t1 = time.perf_counter()
+            r = await c.call_tool("scene_info", {})
+            assert not r.is_error, r.content
+            return t_init, t_list, time.perf_counter() - t1
+
+    return anyio.run(go)
+
+
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("--calls", type=int, default=200)
+    p.add_argument("--first", type=int, default=3, help="launches timed for the first call")
+    p.add_argument("--think", type=float, nargs="+", default=[0.0, 3.0], help="s before it")
     a = p.parse_args()
+    with tempfile.TemporaryDirectory(prefix="bp_rt_") as tmp:
+        for think in a.think:
+            for prestart in (False, True):
+                runs = [
+                    first_call(Path(tmp) / f"f{think}{prestart}{i}", prestart, think)
+                    for i in range(a.first)
+                ]
+                init, listed, first = (statistics.median(x) for x in zip(*runs))
+                print(
+                    f"serve launched -> initialize {init:.2f} s, tools listed {listed:.2f} s; "
+                    f"the first scene_info, {think:g} s later, waits {first:.2f} s (median of "
+                    f"{a.first}; Blender started {'at once' if prestart else 'by the call'})"
+                )
     with tempfile.TemporaryDirectory(prefix="bp_rt_") as tmp:
         base = summary(in_process(a.calls, Path(tmp) / "a"))
         mcp = summary(over_stdio(a.calls, Path(tmp) / "b"))

@@ -98,6 +98,8 @@ def create_server(
 
     @asynccontextmanager
     async def lifespan(_: MCPServer) -> AsyncIterator[None]:
+        if owns_bridge and settings.prestart and not settings.attach:
+            bridge.warm_up()
         try:
             yield None
         finally:

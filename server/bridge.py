@@ -300,6 +300,21 @@ class Bridge:
                     )
             return self.client
 
+    def warm_up(self) -> threading.Thread:
+        """Start the owned Blender in the background (`serve` does, while the client
+        initializes): the first call then waits only for what is left of the start. A
+        failed start is only logged here; the first call starts it again and reports it."""
+
+        def go() -> None:
+            try:
+                self._ensure()
+            except Exception as exc:
+                log.warning("starting Blender ahead of the first call failed: %s", exc)
+
+        thread = threading.Thread(target=go, name="bp-warm-up", daemon=True)
+        thread.start()
+        return thread
+
     def start(self) -> dict[str, Any]:
         """Start (or reach) the bridge now and return its ping."""
         result, _ = self.call("ping")

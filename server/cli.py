@@ -95,6 +95,8 @@ def main(argv: list[str] | None = None) -> int:
         settings.tool_groups = parse_groups(args.tools)
     if getattr(args, "restore", False):
         settings.restore_previous = True
+    if args.command == "serve":
+        settings.prestart = os.environ.get("BP_PRESTART", "1").strip() != "0"
     if args.command == "unlock-consent":
         from .consent import request_unlock
 

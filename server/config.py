@@ -30,6 +30,7 @@ class Settings:
     BP_CALL_TIMEOUT     seconds one bridge call may take (default 300)
     BP_ALLOW_CODE       1/true enables execute_blender_code, arbitrary Python in Blender (default off)
     BP_TOOLS            comma-separated tool groups to list (default all)
+    BP_PRESTART         0: `serve` starts Blender at the first call, not at once
     BP_MAX_MESSAGE_BYTES  longest MCP message accepted on stdio; longer ones are refused unread
                         (default 67108864, 64 MiB)
     """
@@ -63,6 +64,9 @@ class Settings:
     #: `serve --restore`: the first bridge reopens the newest readable journal of an earlier
     #: session (server/bridge.py); default off, a new session starts with an empty scene.
     restore_previous: bool = False
+    #: `serve`: start the owned Blender at once, while the client initializes and lists the
+    #: tools, instead of at the first call (BP_PRESTART=0 turns it off).
+    prestart: bool = False
 
     @property
     def attach(self) -> bool:
