@@ -4,10 +4,16 @@ The catalogue (Sez. 10) grows one step at a time with mathutils: get_noise_vecto
 mathutils.noise.noise calls at offset positions, normalized), vector_blend_step
 (D = normalize((1 - W) L + W G)), and a frame update by L.rotation_difference(D) applied to
 the 4x4 matrix (its "look_at(D) . T(d)" with parallel transport). Ours is
-recipes.tropism.grow_tropism with a NoiseField influence: same recurrence, the step loop in
-pure float arithmetic, frames computed afterwards in one vectorized transport; by default the
-noise is read from a lattice of 1/8 of its cell by trilinear interpolation (noise.LatticeNoise),
-and timed as well with the exact noise (subdivisions=0).
+recipes.tropism.grow_tropism with a NoiseField influence: same recurrence, frames computed
+afterwards in one vectorized transport. Its step loop runs either compiled
+(recipes/native/src/tropism.c, when the kernel library is built) or in pure Python floats
+(the BP_NATIVE=0 fallback, tropism._grow_loop_python); both are timed here in one process,
+whole (grow_tropism, frames included, comparable with the catalogue's loop, which updates
+its matrix every step) and the step loop alone, with the default lattice noise
+(noise.LatticeNoise, 1/8 of the noise cell) and the exact noise (subdivisions=0).
+
+Two walks: the catalogue's coronary example (W 0.25, settles in a small region), and W 0.05
+(mostly straight: it enters a new lattice cell every ~3 steps).
 Also timed: the same recurrence written with numpy calls per step (the obvious port), on
 fewer steps and extrapolated linearly.
 
@@ -30,13 +36,15 @@ import mathutils.noise as mnoise
 import numpy as np
 from mathutils import Matrix, Vector
 
-from recipes import noise, tropism
+from recipes import native, noise, tropism
+from recipes.propagate import transport_frames
 
 STEPS = 100_000
 STEP = 0.01
 W = 0.25  # the catalogue's coronary example: scale 3.0, seed 42, W 0.25
 SCALE = 3.0
 SEED = 42
+REPS = 5
 
 
 def catalogue_loop(steps: int, w: float = W) -> list:
@@ -81,8 +89,7 @@ def numpy_per_step(steps: int) -> np.ndarray:
 
 
 def ours(steps: int, w: float = W, subdivisions: int = noise.DEFAULT_SUBDIVISIONS):
-    """Default NoiseField: the noise sampled on a lattice of 1/8 of its cell, interpolated;
-    subdivisions=0: exact Perlin noise at every step (the previous behaviour)."""
+    """grow_tropism (frames included): the kernel when built, else the Python loop."""
     return tropism.grow_tropism(
         (0, 0, 0),
         (0, 0, 1),
@@ -93,7 +100,31 @@ def ours(steps: int, w: float = W, subdivisions: int = noise.DEFAULT_SUBDIVISION
     )
 
 
-def best_of(fn, n: int, reps: int = 3, **kw) -> float:
+def ours_python(steps: int, w: float = W, subdivisions: int = noise.DEFAULT_SUBDIVISIONS):
+    """grow_tropism on its BP_NATIVE=0 path (the Python step loop)."""
+    old = os.environ.get("BP_NATIVE")
+    os.environ["BP_NATIVE"] = "0"
+    try:
+        return ours(steps, w, subdivisions)
+    finally:
+        if old is None:
+            del os.environ["BP_NATIVE"]
+        else:
+            os.environ["BP_NATIVE"] = old
+
+
+def step_loop(steps: int, loop=tropism._grow_loop_native, w: float = W, subdivisions: int = 8):
+    """The step loop alone (tropism._grow_loop_python or _grow_loop_native), no frames."""
+    infs = [tropism.NoiseField(SCALE, SEED, subdivisions=subdivisions)]
+    dirs = np.empty((steps, 3))
+    pos = np.zeros((steps + 1, 3))
+    done = loop(infs, 0, np.zeros(3), np.array([0.0, 0.0, 1.0]), steps, STEP, w, dirs, pos)
+    if done is False:
+        raise RuntimeError("the kernel library is not built: python -m recipes.native")
+    return dirs, pos
+
+
+def best_of(fn, n: int, reps: int = REPS, **kw) -> float:
     times = []
     for _ in range(reps):
         t = time.perf_counter()
@@ -102,56 +133,64 @@ def best_of(fn, n: int, reps: int = 3, **kw) -> float:
     return min(times)
 
 
-def explore_report() -> None:
-    """A walk that keeps entering new lattice cells (W = 0.05: mostly straight), where the
-    interpolated field's per-cell set-up is not repaid by later steps in the same cell."""
-    w = 0.05
-    t_cat = best_of(catalogue_loop, STEPS, w=w)
+def walk_report(w: float, label: str) -> None:
+    """One walk: the catalogue's loop, then ours (Python loop and kernel) per noise field,
+    timed round-robin (each round runs every variant once; best of REPS rounds), so that
+    all of them see the same load on a shared machine."""
     f = ours(STEPS, w=w)
-    cells = len({tuple(c) for c in np.floor(f.points * SCALE * 8).astype(int).tolist()})
-    print(
-        f"exploring walk, W {w}: extent {np.ptp(f.points, axis=0).round(1).tolist()} units, "
-        f"{cells:,} lattice cells entered ({STEPS / cells:.1f} steps per cell)"
-    )
-    print(f"  catalogue mathutils loop : {t_cat:8.3f} s")
-    for k in (8, 4, 0):
-        t = best_of(ours, STEPS, w=w, subdivisions=k)
-        label = f"ours, subdivisions {k}" + (" (exact)" if k == 0 else "")
-        print(f"  {label:25s}: {t:8.3f} s  ratio catalogue / ours {t_cat / t:5.2f}x")
-
-
-def main() -> None:
-    t_naive_probe = best_of(catalogue_loop, 10_000, 1)
-    naive_steps = STEPS if t_naive_probe * STEPS / 10_000 < 120 else 10_000
-    t_naive = best_of(catalogue_loop, naive_steps)
-    t_naive_100k = t_naive * STEPS / naive_steps
-    t_ours = best_of(ours, STEPS)
-    t_exact = best_of(ours, STEPS, subdivisions=0)
-    np_steps = 5_000
-    t_np = best_of(numpy_per_step, np_steps, 1) * STEPS / np_steps
-    f = ours(STEPS)
     cells = len({tuple(c) for c in np.floor(f.points * SCALE * 8).astype(int).tolist()})
     ortho = float(np.abs(np.einsum("ij,ij->i", f.tangents, f.normals)).max())
     print(
+        f"\n{label}, W {w}: extent {np.ptp(f.points, axis=0).round(1).tolist()} units, "
+        f"{cells:,} lattice cells entered ({STEPS / cells:.1f} steps per cell), "
+        f"max |T.N| {ortho:.1e}"
+    )
+    python, kernel = tropism._grow_loop_python, tropism._grow_loop_native
+    variants = [("catalogue mathutils loop", catalogue_loop, {})]
+    for k in (noise.DEFAULT_SUBDIVISIONS, 0):
+        a = step_loop(STEPS, python, w=w, subdivisions=k)
+        b = step_loop(STEPS, kernel, w=w, subdivisions=k)
+        same = all(x.tobytes() == y.tobytes() for x, y in zip(a, b, strict=True))
+        field = f"k={k}" + (" (exact)" if k == 0 else "")
+        print(f"  noise {field}: kernel path bit-identical to the Python loop: {same}")
+        variants += [
+            (f"{field} grow_tropism, Python loop (BP_NATIVE=0)", ours_python, {"subdivisions": k}),
+            (f"{field} grow_tropism, kernel", ours, {"subdivisions": k}),
+            (f"{field} step loop alone, Python", step_loop, {"loop": python, "subdivisions": k}),
+            (f"{field} step loop alone, kernel", step_loop, {"loop": kernel, "subdivisions": k}),
+        ]
+
+    def frames(steps: int, w: float) -> None:  # what grow_tropism adds to its step loop
+        transport_frames(f.points[: steps + 1], f.tangents[: steps + 1], None)
+
+    variants.append(("frames alone (propagate.transport_frames)", frames, {}))
+    best = [float("inf")] * len(variants)
+    for _ in range(REPS):
+        for i, (_, fn, kw) in enumerate(variants):
+            best[i] = min(best[i], best_of(fn, STEPS, reps=1, w=w, **kw))
+    t_cat = best[0]
+    for (name, _, _), t in zip(variants, best, strict=True):
+        print(f"    {name:52s}: {t * 1e3:8.1f} ms  catalogue / this {t_cat / t:6.2f}x")
+
+
+def main() -> None:
+    print(
         f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, "
         f"Python {platform.python_version()}, numpy {np.__version__}, "
-        f"bpy {bpy.app.version_string}, mathutils {mathutils.__name__}"
+        f"bpy {bpy.app.version_string}, mathutils {mathutils.__name__}, "
+        f"kernel library {'built' if native.lib() is not None else 'ABSENT'}"
     )
+    print(f"load average at start: {os.getloadavg()}")
     print(
-        f"steps {STEPS:,}, step {STEP}, W {W}, noise scale {SCALE}, seed {SEED}: "
-        f"{cells:,} lattice cells entered ({STEPS / cells:.0f} steps per cell)"
+        f"steps {STEPS:,}, step {STEP}, noise scale {SCALE}, seed {SEED}, best of {REPS} "
+        "rounds (ms per 100k steps)"
     )
-    note = (
-        "" if naive_steps == STEPS else f" (measured at {naive_steps:,}, x{STEPS // naive_steps})"
-    )
-    print(f"catalogue mathutils loop : {t_naive_100k:8.3f} s{note}")
-    print(f"numpy call per step      : {t_np:8.3f} s (measured at {np_steps:,}, extrapolated)")
-    print(f"ours (grow_tropism)      : {t_ours:8.3f} s  incl. frames; max |T.N| {ortho:.1e}")
-    print(f"ours, exact noise        : {t_exact:8.3f} s  (NoiseField subdivisions=0)")
-    print(f"ratio catalogue / ours   : {t_naive_100k / t_ours:8.2f}x")
-    print(f"ratio catalogue / exact  : {t_naive_100k / t_exact:8.2f}x")
-    print(f"ratio numpy-per-step / ours: {t_np / t_ours:6.1f}x")
-    explore_report()
+    walk_report(W, "coronary walk (catalogue example)")
+    walk_report(0.05, "exploring walk")
+    np_steps = 2_000
+    t_np = best_of(numpy_per_step, np_steps, 1) * STEPS / np_steps
+    print(f"\nnumpy call per step: {t_np:8.1f} s per 100k (measured at {np_steps:,}, extrapolated)")
+    print(f"load average at end: {os.getloadavg()}")
 
 
 if __name__ == "__main__":

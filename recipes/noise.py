@@ -524,3 +524,26 @@ class LatticeNoise:
             return np.stack([_perlin_core(p, perm, False)[0] for perm in seeds], axis=1)
         g1, g2, g3 = (_perlin_core(p, perm, True)[1] for perm in seeds)
         return np.stack([g3[:, 1] - g2[:, 2], g1[:, 2] - g3[:, 0], g2[:, 0] - g1[:, 1]], axis=1)
+
+
+def kernel_tables(
+    frequency: float, seed: int, mode: str, subdivisions: int
+) -> tuple[np.ndarray, np.ndarray | None, float, float]:
+    """What the compiled tropism kernel (recipes/native/src/tropism.c) needs to evaluate the
+    point field of `point_noise_vector` (offset, subdivisions 0), of noise_vector's curl at
+    one point (curl, subdivisions 0) or of `LatticeNoise(...).point_evaluator()`:
+    (perms (3, 512) int64 — the three components' doubled permutation tables; the node
+    matrices the lattice cells' coefficients come from, `_cell_matrices(k)` (offset) or
+    `_cell_derivative_matrices(k)` (curl), C-contiguous float64, None for exact noise;
+    frequency; lattice scale frequency * k, as LatticeNoise computes it). The gradient
+    table is `_GRAD`."""
+    freq = checks.number(frequency, "frequency", 0.0, lo_open=True)
+    if mode not in ("offset", "curl"):
+        raise InvalidInput("mode", f"must be 'offset' or 'curl', got {mode!r}")
+    k = checks.integer(subdivisions, "subdivisions", 0, MAX_SUBDIVISIONS)
+    seeds = _component_seeds(_seed(seed))
+    perms = np.ascontiguousarray(np.stack([_permutation(s) for s in seeds]), dtype=np.int64)
+    if not k:
+        return perms, None, freq, freq
+    mats = _cell_matrices(k) if mode == "offset" else _cell_derivative_matrices(k)
+    return perms, np.ascontiguousarray(mats, dtype=np.float64), freq, freq * k

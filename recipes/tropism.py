@@ -21,12 +21,17 @@ Each step depends on the previous position (G is taken where the tip is), so the
 is one loop over steps; its body is pure float arithmetic (each influence compiled to a small
 closure; the noise field read by trilinear interpolation from node values sampled a noise
 cell at a time, noise.LatticeNoise, or evaluated exactly from per-cell cached gradients with
-subdivisions=0), with no numpy call per step. Everything else — validation, the frames (one
-closed-form transport, propagate.transport_frames) — is whole-array. A batched relaxation
-(guess a window, evaluate the field on all of it, solve the blend recurrence by a prefix
-scan, repeat) was tried and measured: in a noise field the walk is chaotic (a 1e-14 change
-of the start grows to ~0.1 units over 3,000 steps), the converged front advanced ~2.5 steps
-per pass, and it lost to the loop by about 10x (benchmarks/results_grow_path.md).
+subdivisions=0), with no numpy call per step. Where the kernel library is built
+(recipes/native) the same loop runs compiled instead, recipes/native/src/tropism.c: the
+same float operations in the same order, so the same path bit for bit
+(tests/core/test_native_tropism.py), at a fraction of the cost
+(benchmarks/results_grow_path.md); the Python loop is the fallback (BP_NATIVE=0, no C
+compiler) and the reference. Everything else — validation, the frames (one closed-form
+transport, propagate.transport_frames) — is whole-array. A batched relaxation (guess a
+window, evaluate the field on all of it, solve the blend recurrence by a prefix scan,
+repeat) was tried and measured: in a noise field the walk is chaotic (a 1e-14 change of the
+start grows to ~0.1 units over 3,000 steps), the converged front advanced ~2.5 steps per
+pass, and it lost to the loop by about 10x (benchmarks/results_grow_path.md).
 """
 
 from __future__ import annotations
@@ -38,7 +43,7 @@ from typing import Any
 
 import numpy as np
 
-from . import checks, noise
+from . import checks, native, noise
 from .errors import InvalidInput
 from .frames import Frames
 from .mesh import vec3
@@ -94,10 +99,10 @@ class NoiseField:
 
     subdivisions k (default 8): the field is the noise sampled on a lattice of spacing
     1 / (frequency k) — 1/8 of the feature size — and trilinearly interpolated
-    (noise.LatticeNoise), ~2x cheaper per step than exact noise; it differs from the exact
-    field by the interpolation error (offset mode, k = 8: max 0.04, rms 0.009 per component
-    of values in [-1, 1]; curl: max 0.22, rms 0.05 of magnitudes ~0..3; second order in
-    1/k). 0: the exact noise (bit-for-bit the earlier behaviour)."""
+    (noise.LatticeNoise), ~2x cheaper per step than exact noise in the Python loop; it
+    differs from the exact field by the interpolation error (offset mode, k = 8: max 0.04,
+    rms 0.009 per component of values in [-1, 1]; curl: max 0.22, rms 0.05 of magnitudes
+    ~0..3; second order in 1/k). 0: the exact noise (bit-for-bit the earlier behaviour)."""
 
     frequency: float = 1.0
     seed: int | None = None
@@ -333,9 +338,113 @@ def _grow_loop(
     dirs: np.ndarray,
     pos: np.ndarray,
 ) -> None:
+    """Fill dirs (n, 3) and pos (n + 1, 3): the compiled kernel where the library has it
+    (recipes/native/src/tropism.c, the same arithmetic as the Python loop), else the
+    Python loop."""
+    if not _grow_loop_native(infs, seed, p0, l0, n, d, w, dirs, pos):
+        _grow_loop_python(infs, seed, p0, l0, n, d, w, dirs, pos)
+
+
+#: Influence kinds as the kernel numbers them (tropism.c's KIND_*, MODE_*).
+_KIND_CONST, _KIND_TOWARD, _KIND_AWAY, _KIND_NOISE = 0, 1, 2, 3
+_MODES = {"offset": 0, "curl": 1}
+
+
+def _grow_loop_native(
+    infs: list[Influence],
+    seed: int,
+    p0: np.ndarray,
+    l0: np.ndarray,
+    n: int,
+    d: float,
+    w: float,
+    dirs: np.ndarray,
+    pos: np.ndarray,
+) -> bool:
+    """_grow_loop_python's loop in C (bp_tropism_grow): the influences become parameter rows
+    (the numbers _point_influence's closures hold), the noise fields their tables
+    (noise.kernel_tables). False, having written nothing, without the library (or
+    BP_NATIVE=0), when the walk could leave the range where the lattice cell indices are
+    exact (2^52 cells: Python's ints have no such limit) or when the kernel could not
+    allocate its caches."""
+    P, I64, F64 = native.P, native.I64, native.F64
+    fn = native.function("bp_tropism_grow", I64, I64, P, P, P, P, P, I64, P, P, I64, F64, F64, P, P)
+    if fn is None:
+        return False
+    active = [inf for inf in infs if inf.weight > 0]
+    m = len(active)
+    ipar = np.zeros((m, 4), np.int64)  # kind, has_falloff, mode, subdivisions
+    dpar = np.zeros((m, 8))  # weight, vector, radius, falloff, frequency, lattice scale
+    perms = np.zeros((m, 3, 512), np.int64)
+    keep = []  # the node matrices, alive for the call
+    mats = np.zeros(m, np.int64)
+    for q, inf in enumerate(active):
+        dpar[q, 0] = float(inf.weight)
+        if isinstance(inf, Gravity):
+            ipar[q, 0] = _KIND_CONST
+            dpar[q, 1:4] = _point_influence(inf, seed)(0.0, 0.0, 0.0)
+        elif isinstance(inf, (Light, Attractor)):
+            ipar[q, 0] = _KIND_TOWARD
+            dpar[q, 1:4] = [float(c) for c in inf.position]
+        elif isinstance(inf, Repulsion):
+            ipar[q, 0] = _KIND_AWAY
+            dpar[q, 1:4] = [float(c) for c in inf.center]
+            dpar[q, 4] = float(inf.radius)
+            if inf.falloff is not None:
+                ipar[q, 1] = 1
+                dpar[q, 5] = float(inf.falloff)
+        else:
+            s_ = seed if inf.seed is None else inf.seed
+            table, mat, freq, scale = noise.kernel_tables(
+                inf.frequency, s_, inf.mode, inf.subdivisions
+            )
+            ipar[q] = (_KIND_NOISE, 0, _MODES[inf.mode], inf.subdivisions)
+            dpar[q, 6:8] = (freq, scale)
+            perms[q] = table
+            if mat is not None:
+                keep.append(mat)
+                mats[q] = native.ptr(mat, np.float64)
+    reach = float(np.abs(p0).max()) + n * d  # no tip gets farther from the origin
+    if reach * float(dpar[:, 7].max(initial=0.0)) >= 2.0**52:
+        return False
+    start = np.array([float(c) for c in p0])
+    direction = np.array([float(c) for c in l0])
+    grad = np.ascontiguousarray(noise._GRAD)
+    tips = pos[1:]
+    status = fn(
+        m,
+        native.ptr(ipar, np.int64),
+        native.ptr(dpar, np.float64),
+        native.ptr(perms, np.int64),
+        native.ptr(mats, np.int64),
+        native.ptr(grad, np.float64),
+        int(m == 1),
+        native.ptr(start, np.float64),
+        native.ptr(direction, np.float64),
+        n,
+        float(d),
+        float(w),
+        native.ptr(dirs, np.float64),
+        native.ptr(tips, np.float64),
+    )
+    return bool(status == 0)
+
+
+def _grow_loop_python(
+    infs: list[Influence],
+    seed: int,
+    p0: np.ndarray,
+    l0: np.ndarray,
+    n: int,
+    d: float,
+    w: float,
+    dirs: np.ndarray,
+    pos: np.ndarray,
+) -> None:
     """Fill dirs (n, 3) and pos (n + 1, 3): the sequential blend, one step per iteration.
 
-    The body is pure float arithmetic: see the module docstring for why not batched.
+    The body is pure float arithmetic: see the module docstring for why not batched. The
+    fallback where the compiled kernel is absent, and the reference it is tested against.
     """
     active = [inf for inf in infs if inf.weight > 0]
     if len(active) == 1:
