@@ -5,7 +5,8 @@ mathutils.noise.noise calls at offset positions, normalized), vector_blend_step
 (D = normalize((1 - W) L + W G)), and a frame update by L.rotation_difference(D) applied to
 the 4x4 matrix (its "look_at(D) . T(d)" with parallel transport). Ours is
 recipes.tropism.grow_tropism with a NoiseField influence: same recurrence, frames computed
-afterwards in one vectorized transport. Its step loop runs either compiled
+afterwards by propagate.transport_frames (compiled in recipes/native/src/transport.c, else
+whole-array numpy; both timed alone). Its step loop runs either compiled
 (recipes/native/src/tropism.c, when the kernel library is built) or in pure Python floats
 (the BP_NATIVE=0 fallback, tropism._grow_loop_python); both are timed here in one process,
 whole (grow_tropism, frames included, comparable with the catalogue's loop, which updates
@@ -37,7 +38,7 @@ import numpy as np
 from mathutils import Matrix, Vector
 
 from recipes import native, noise, tropism
-from recipes.propagate import transport_frames
+from recipes.propagate import _transport_frames_numpy, transport_frames
 
 STEPS = 100_000
 STEP = 0.01
@@ -45,6 +46,7 @@ W = 0.25  # the catalogue's coronary example: scale 3.0, seed 42, W 0.25
 SCALE = 3.0
 SEED = 42
 REPS = 5
+FRAME_FIELDS = ("points", "tangents", "normals", "binormals")
 
 
 def catalogue_loop(steps: int, w: float = W) -> list:
@@ -160,10 +162,17 @@ def walk_report(w: float, label: str) -> None:
             (f"{field} step loop alone, kernel", step_loop, {"loop": kernel, "subdivisions": k}),
         ]
 
-    def frames(steps: int, w: float) -> None:  # what grow_tropism adds to its step loop
-        transport_frames(f.points[: steps + 1], f.tangents[: steps + 1], None)
+    def frames(steps: int, w: float, path=transport_frames) -> None:  # grow_tropism's rest
+        path(f.points[: steps + 1], f.tangents[: steps + 1], None)
 
-    variants.append(("frames alone (propagate.transport_frames)", frames, {}))
+    fast = transport_frames(f.points, f.tangents, None)
+    slow = _transport_frames_numpy(f.points, f.tangents, None)
+    same = all(getattr(fast, k).tobytes() == getattr(slow, k).tobytes() for k in FRAME_FIELDS)
+    print(f"  frames: kernel bit-identical to the numpy path: {same}")
+    variants += [
+        ("frames alone, kernel (propagate.transport_frames)", frames, {}),
+        ("frames alone, numpy path (BP_NATIVE=0)", frames, {"path": _transport_frames_numpy}),
+    ]
     best = [float("inf")] * len(variants)
     for _ in range(REPS):
         for i, (_, fn, kw) in enumerate(variants):

@@ -30,7 +30,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from . import checks, noise
+from . import checks, native, noise
 from .errors import InvalidInput
 from .frames import Frames
 from .quaternions import quat_multiply, quat_rotate
@@ -478,6 +478,20 @@ def _rotate_about(v: np.ndarray, axis: np.ndarray, angle: np.ndarray) -> np.ndar
     return v * c + np.cross(axis, v) * s + axis * dot * (1.0 - c)
 
 
+def _first_normal(t0: np.ndarray, initial_normal: np.ndarray | None) -> np.ndarray:
+    """The unit first normal r0 (3,) normal to the first unit tangent t0 (3,): initial_normal
+    projected off t0, or a world axis (Z, or X when t0 is near Z) when it is None."""
+    if initial_normal is None:
+        up = np.array([0.0, 0.0, 1.0]) if abs(t0[2]) < 0.9 else np.array([1.0, 0.0, 0.0])
+        r0 = up - np.dot(up, t0) * t0
+    else:
+        r0 = np.asarray(initial_normal, dtype=np.float64).reshape(3)
+        r0 = r0 - np.dot(r0, t0) * t0
+        if not np.isfinite(r0).all() or np.linalg.norm(r0) < 1e-9:
+            raise InvalidInput("initial_normal", "must not be parallel to the first direction")
+    return r0 / np.linalg.norm(r0)
+
+
 def transport_frames(
     points: np.ndarray, tangents: np.ndarray, initial_normal: np.ndarray | None = None
 ) -> Frames:
@@ -491,20 +505,41 @@ def transport_frames(
     closed-form reference normal; the minimal rotation of step i adds a known increment to
     that angle, so the transport is one cumulative sum (as in frames.py), and every frame is
     orthonormal by construction — there is nothing to re-orthonormalize.
+    Where the kernel library is built (recipes/native, src/transport.c) the same arithmetic
+    runs there in one pass, bit for bit the numpy code's (_transport_frames_numpy, the
+    fallback and reference; tests/core/test_native_transport.py).
     Returns Frames (points, tangents, normals, binormals), (n, 3) float64.
     """
     pts = np.asarray(points, dtype=np.float64)
-    tan = _normalize(np.asarray(tangents, dtype=np.float64))
+    raw = np.asarray(tangents, dtype=np.float64)
+    if raw.ndim == 2 and raw.shape[1] == 3 and len(raw) > 0:
+        fn = native.function("bp_transport_frames", None, *[native.P, native.I64] + [native.P] * 4)
+        if fn is not None:
+            raw = np.ascontiguousarray(raw)
+            r0 = np.ascontiguousarray(_first_normal(_normalize(raw[:1])[0], initial_normal))
+            n = len(raw)
+            tan, normals, binormals = np.empty((n, 3)), np.empty((n, 3)), np.empty((n, 3))
+            fn(
+                native.ptr(raw, np.float64),
+                n,
+                native.ptr(r0, np.float64),
+                native.ptr(tan, np.float64),
+                native.ptr(normals, np.float64),
+                native.ptr(binormals, np.float64),
+            )
+            return Frames(points=pts, tangents=tan, normals=normals, binormals=binormals)
+    return _transport_frames_numpy(pts, raw, initial_normal)
+
+
+def _transport_frames_numpy(
+    points: np.ndarray, tangents: np.ndarray, initial_normal: np.ndarray | None = None
+) -> Frames:
+    """transport_frames in whole-array numpy (the fallback, and the kernel's reference)."""
+    pts = np.asarray(points, dtype=np.float64)
+    # C order: numpy's einsum sums a strided row in another order than a contiguous one.
+    tan = _normalize(np.ascontiguousarray(tangents, dtype=np.float64))
     ref = any_perpendicular(tan)
-    if initial_normal is None:
-        up = np.array([0.0, 0.0, 1.0]) if abs(tan[0, 2]) < 0.9 else np.array([1.0, 0.0, 0.0])
-        r0 = up - np.dot(up, tan[0]) * tan[0]
-    else:
-        r0 = np.asarray(initial_normal, dtype=np.float64).reshape(3)
-        r0 = r0 - np.dot(r0, tan[0]) * tan[0]
-        if not np.isfinite(r0).all() or np.linalg.norm(r0) < 1e-9:
-            raise InvalidInput("initial_normal", "must not be parallel to the first direction")
-    r0 = r0 / np.linalg.norm(r0)
+    r0 = _first_normal(tan[0], initial_normal)
     psi0 = _signed_angle(ref[:1], r0[None, :], tan[:1])
     if len(tan) > 1:
         q = minimal_rotation_quat(tan[:-1], tan[1:])

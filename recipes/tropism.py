@@ -26,8 +26,9 @@ subdivisions=0), with no numpy call per step. Where the kernel library is built
 same float operations in the same order, so the same path bit for bit
 (tests/core/test_native_tropism.py), at a fraction of the cost
 (benchmarks/results_grow_path.md); the Python loop is the fallback (BP_NATIVE=0, no C
-compiler) and the reference. Everything else — validation, the frames (one closed-form
-transport, propagate.transport_frames) — is whole-array. A batched relaxation (guess a
+compiler) and the reference. The frames after it (propagate.transport_frames) are compiled
+too where the library is built (recipes/native/src/transport.c, bit for bit the numpy
+path's); validation is whole-array. A batched relaxation (guess a
 window, evaluate the field on all of it, solve the blend recurrence by a prefix scan,
 repeat) was tried and measured: in a noise field the walk is chaotic (a 1e-14 change of the
 start grows to ~0.1 units over 3,000 steps), the converged front advanced ~2.5 steps per
