@@ -8,12 +8,15 @@ vertices and loop starts): docs/facts.md measured 0.011 s for 64,000 vertices th
 from __future__ import annotations
 
 import json
+import time
 from typing import Any
 
 import bpy
 import numpy as np
 
+from recipes import native
 from recipes.errors import ToolError
+from recipes.frames import kernel_threads
 from recipes.graph_readback import PARENT_ATTR, RADIUS_ATTR, CleanGraph, clean_graph
 from recipes.mesh import MeshArrays
 
@@ -211,16 +214,27 @@ def material_indices(me: bpy.types.Mesh) -> np.ndarray:
     return out
 
 
-# -- Tubes through Geometry Nodes ----------------------------------------------------------
+# -- Tubes: Blender's Curve to Mesh layout from our frames -------------------------------
 #
-# A tube's topology and the placement of its vertices are both regular, so Blender's C++ can
-# build them: Curve to Mesh on a line (or circle, for closed spines) resampled to n points
-# with a k-point profile gives exactly the topology of recipes.sweep.tube_faces (same vertex
-# order, same corners, same caps; checked by tests), and Set Position puts vertex (i, j) at
-# P_i + x_j rx_i N_i + y_j ry_i B_i from our own rotation-minimizing frames. Python then only
-# writes O(n + k) values instead of O(n k); the core's sweep stays the reference.
+# A tube's topology and the placement of its vertices are both regular. Curve to Mesh on a line
+# (or circle, for closed spines) resampled to n points with a k-point profile gives the faces
+# and corners of recipes.sweep.tube_faces (same vertex order, same corners, same caps; checked
+# by tests) with Blender's own edge order (rails, then rings) and its sharp cap faces and rims;
+# vertex (i, j) goes at P_i + x_j rx_i N_i + y_j ry_i B_i from our own rotation-minimizing
+# frames. Two ways to that same mesh:
+# - with the compiled kernels (recipes/native, bp_tube_layout): Blender sizes the mesh, the
+#   kernel writes the whole layout straight into its arrays in one call (ring ranges on
+#   several threads for large tubes), no depsgraph, no temporary object; positions are
+#   recipes.sweep's float32 arithmetic, so equal to the core's sweep to the bit.
+#   benchmarks/RESULTS.md ("Tubes") has the measured split.
+# - without them: a node tree (Set Position after Curve to Mesh) evaluated on a temporary
+#   source mesh that carries the n frames; Python writes O(n + k) values, Blender's C++ the
+#   O(n k) ones, in float32 (positions equal the core's to float32 rounding).
 
-TUBE_TREE = "bp_tube_v1"
+TUBE_TREE = "bp_tube_v2"
+#: the tree's inputs (modifier inputs: setting them does not re-tag the tree for a rebuild)
+_TUBE_INPUTS = (("Rings", "NodeSocketInt"), ("Sides", "NodeSocketInt"),
+                ("Closed", "NodeSocketBool"), ("Caps", "NodeSocketBool"))  # fmt: skip
 
 
 def _tube_tree() -> bpy.types.NodeTree:
@@ -229,10 +243,13 @@ def _tube_tree() -> bpy.types.NodeTree:
         return tree
     tree = bpy.data.node_groups.new(TUBE_TREE, "GeometryNodeTree")
     tree.interface.new_socket(name="Geometry", in_out="INPUT", socket_type="NodeSocketGeometry")
+    for label, kind in _TUBE_INPUTS:
+        tree.interface.new_socket(name=label, in_out="INPUT", socket_type=kind)
     tree.interface.new_socket(name="Geometry", in_out="OUTPUT", socket_type="NodeSocketGeometry")
     nodes, link = tree.nodes, tree.links.new
     g_in, g_out = nodes.new("NodeGroupInput"), nodes.new("NodeGroupOutput")
     geo = g_in.outputs[0]
+    rings, sides, closed, caps = (g_in.outputs[label] for label, _ in _TUBE_INPUTS)
 
     def node(kind: str, name: str | None = None, **props: Any) -> bpy.types.Node:
         n = nodes.new(kind)
@@ -245,22 +262,30 @@ def _tube_tree() -> bpy.types.NodeTree:
     line = node("GeometryNodeCurvePrimitiveLine")
     resample = node("GeometryNodeResampleCurve", "rings_open")
     link(line.outputs[0], resample.inputs["Curve"])
+    link(rings, resample.inputs["Count"])
     loop = node("GeometryNodeCurvePrimitiveCircle", "rings_closed")
+    link(rings, loop.inputs["Resolution"])
     switch = node("GeometryNodeSwitch", "closed", input_type="GEOMETRY")
+    link(closed, switch.inputs["Switch"])
     link(resample.outputs[0], switch.inputs["False"])
     link(loop.outputs[0], switch.inputs["True"])
     profile = node("GeometryNodeCurvePrimitiveCircle", "profile")
+    link(sides, profile.inputs["Resolution"])
     c2m = node("GeometryNodeCurveToMesh", "caps")
     link(switch.outputs[0], c2m.inputs["Curve"])
     link(profile.outputs[0], c2m.inputs["Profile Curve"])
+    link(caps, c2m.inputs["Fill Caps"])
 
     index = node("GeometryNodeInputIndex").outputs[0]
     ring = node("FunctionNodeIntegerMath", "ring", operation="DIVIDE_FLOOR")
     link(index, ring.inputs[0])
+    link(sides, ring.inputs[1])
     corner = node("FunctionNodeIntegerMath", "corner", operation="MODULO")
     link(index, corner.inputs[0])
+    link(sides, corner.inputs[1])
     section = node("FunctionNodeIntegerMath", "section", operation="ADD")
     link(corner.outputs[0], section.inputs[0])
+    link(rings, section.inputs[1])
 
     def sample(
         value: bpy.types.NodeSocket, at: bpy.types.NodeSocket, dtype: str
@@ -311,6 +336,26 @@ def _tube_tree() -> bpy.types.NodeTree:
     return tree
 
 
+def _tube_input_ids(tree: bpy.types.NodeTree) -> dict[str, str]:
+    """The modifier property names (socket identifiers) of the tube tree's inputs by label."""
+    return {
+        item.name: item.identifier
+        for item in tree.interface.items_tree
+        if item.item_type == "SOCKET" and item.in_out == "INPUT"
+    }
+
+
+def _set_modifier_input(mod: bpy.types.Modifier, identifier: str, value: Any) -> None:
+    """A Geometry Nodes modifier input: Blender 5.2's properties.inputs, else the older ID
+    property of the socket's identifier."""
+    props = getattr(mod, "properties", None)
+    socket = getattr(getattr(props, "inputs", None), identifier, None)
+    if socket is not None:
+        socket.value = value
+    else:
+        mod[identifier] = value
+
+
 def tube_mesh(
     name: str,
     points: np.ndarray,
@@ -321,14 +366,162 @@ def tube_mesh(
     section: np.ndarray,
     closed: bool,
     caps: bool,
+    split: dict[str, float] | None = None,
 ) -> bpy.types.Mesh:
-    """A standalone tube mesh built by Geometry Nodes from per-ring frames (see above).
+    """A standalone tube mesh with Curve to Mesh's layout from per-ring frames (see above).
 
     points, normals, binormals: (n, 3); rx, ry: (n,) section scale per ring (radius times
-    per-axis scale); section: (k, 2) counter-clockwise. Identical topology to
-    recipes.sweep.tube_faces; positions equal the core's to float32 rounding.
+    per-axis scale); section: (k, 2) counter-clockwise. Identical faces and corners to
+    recipes.sweep.tube_faces; positions equal the core's (to the bit with the compiled
+    kernels, else to float32 rounding). split, when given, receives the seconds each stage
+    took (benchmarks/bench_tube.py prints them).
     """
+    args = (name, points, normals, binormals, rx, ry, section, closed, caps)
+    layout = _tube_layout_kernel()
+    if layout is not None and len(points) >= 2 and len(section) >= 3:
+        me = _tube_mesh_direct(layout, *args, split=split)
+        if me is not None:
+            return me
+    return _tube_mesh_nodes(*args, split=split)
+
+
+class _Stages:
+    """Seconds per named stage into a caller's dict (nothing recorded without one)."""
+
+    def __init__(self, out: dict[str, float] | None) -> None:
+        self.out, self.t = out, time.perf_counter()
+
+    def done(self, stage: str) -> None:
+        if self.out is not None:
+            now = time.perf_counter()
+            self.out[stage] = self.out.get(stage, 0.0) + now - self.t
+            self.t = now
+
+
+def _tube_layout_kernel() -> Any | None:
+    P, I64 = native.P, native.I64
+    return native.function(
+        "bp_tube_layout", I64, P, P, P, P, P, I64, P, I64, I64, I64, I64, I64, P, P, P, P, P
+    )
+
+
+def _array_base(items: Any, count: int, stride: int) -> int | None:
+    """The address of element 0 of a mesh array seen through an RNA collection, when its
+    elements lie `stride` bytes apart in one block (checked at both ends), else None."""
+    base = int(items[0].as_pointer())
+    if base == 0 or count < 2:
+        return base or None
+    if items[1].as_pointer() - base != stride:
+        return None
+    if items[count - 1].as_pointer() - base != (count - 1) * stride:
+        return None
+    return base
+
+
+def _tube_mesh_direct(
+    layout: Any,
+    name: str,
+    points: np.ndarray,
+    normals: np.ndarray,
+    binormals: np.ndarray,
+    rx: np.ndarray,
+    ry: np.ndarray,
+    section: np.ndarray,
+    closed: bool,
+    caps: bool,
+    split: dict[str, float] | None = None,
+) -> bpy.types.Mesh | None:
+    """tube_mesh by the compiled kernel: the mesh's arrays are sized by Blender and filled
+    by bp_tube_layout in place (each array's layout checked first; where one cannot be
+    checked the kernel fills buffers that foreach_set copies). None, with nothing left
+    behind, where the mesh did not come out as laid out (the caller takes the node tree)."""
+    f64 = np.float64
     n, k = len(points), len(section)
+    caps = bool(caps and not closed)
+    bands = n if closed else n - 1
+    nv, nq = n * k, bands * k
+    nf, nc, ne = nq + 2 * caps, 4 * nq + 2 * k * caps, nv + nq
+    frames = [np.ascontiguousarray(a, dtype=f64) for a in (points, normals, binormals)]
+    scales = [np.ascontiguousarray(np.broadcast_to(a, (n,)), dtype=f64) for a in (rx, ry)]
+    sec = np.ascontiguousarray(section, dtype=f64)
+    stage = _Stages(split)
+    me = bpy.data.meshes.new(name)
+    try:
+        me.vertices.add(nv)
+        me.edges.add(ne)
+        me.loops.add(nc)
+        me.polygons.add(nf)
+        stage.done("allocate")
+        a = me.attributes
+        arrays = (
+            (a["position"].data, nv, 12, np.float32, 3, "vector"),
+            (a[".edge_verts"].data, ne, 8, np.int32, 2, "value"),
+            (a[".corner_vert"].data, nc, 4, np.int32, 1, "value"),
+            (a[".corner_edge"].data, nc, 4, np.int32, 1, "value"),
+            (me.polygons, nf, 4, np.int32, 1, "loop_start"),
+        )
+        bases = [_array_base(items, count, stride) for items, count, stride, *_ in arrays]
+        buffers: list[np.ndarray | None] = [None] * len(arrays)
+        for i, (_, count, _, dtype, width, _) in enumerate(arrays):
+            if bases[i] is None:
+                buf = np.empty(count * width, dtype)
+                buffers[i], bases[i] = buf, buf.ctypes.data
+        status = layout(
+            *(native.ptr(x, f64) for x in frames), *(native.ptr(x, f64) for x in scales),
+            n, native.ptr(sec, f64), k, int(closed), int(caps), 1, kernel_threads(), *bases,
+        )  # fmt: skip
+        if status != 0:
+            raise ToolError("section", f"a tube of {n} x {k} is too large to index")
+        for (items, _, _, _, _, prop), copy in zip(arrays, buffers, strict=True):
+            if copy is not None:
+                items.foreach_set(prop, copy)
+        last = me.polygons[nf - 1]
+        if last.loop_start != nc - last.loop_total or last.loop_total != (k if caps else 4):
+            bpy.data.meshes.remove(me)  # the face offsets did not land in the mesh
+            return None
+        stage.done("layout")
+        for key in (".select_vert", ".select_edge", ".select_poly"):  # add() selects all
+            layer = a.get(key)
+            if layer is not None:
+                a.remove(layer)
+        if caps:
+            _mark_cap_rims(me, n, k, nq, nf)
+        me.update()
+        stage.done("finish")
+    except Exception:
+        bpy.data.meshes.remove(me)
+        raise
+    return me
+
+
+def _mark_cap_rims(me: bpy.types.Mesh, n: int, k: int, nq: int, nf: int) -> None:
+    """As Curve to Mesh marks them: both caps sharp faces, their rim edges sharp edges (the
+    ring edges of the first and last ring, which Blender's edge order puts after the nq
+    rails)."""
+    face = np.zeros(nf, bool)
+    face[-2:] = True
+    me.attributes.new("sharp_face", "BOOLEAN", "FACE").data.foreach_set("value", face)
+    edge = np.zeros(nq + n * k, bool)
+    edge[nq : nq + k] = True
+    edge[nq + (n - 1) * k :] = True
+    me.attributes.new("sharp_edge", "BOOLEAN", "EDGE").data.foreach_set("value", edge)
+
+
+def _tube_mesh_nodes(
+    name: str,
+    points: np.ndarray,
+    normals: np.ndarray,
+    binormals: np.ndarray,
+    rx: np.ndarray,
+    ry: np.ndarray,
+    section: np.ndarray,
+    closed: bool,
+    caps: bool,
+    split: dict[str, float] | None = None,
+) -> bpy.types.Mesh:
+    """tube_mesh by the node tree on a temporary source mesh (no compiled kernels)."""
+    n, k = len(points), len(section)
+    stage = _Stages(split)
     src = bpy.data.meshes.new("_bp_tube_src")
     obj = None
     try:
@@ -345,31 +538,32 @@ def tube_mesh(
             flat = np.zeros(n + k, np.float32)
             flat[:n] = val
             src.attributes.new(key, "FLOAT", "POINT").data.foreach_set("value", flat)
+        stage.done("source write")
         tree = _tube_tree()
-        nodes = tree.nodes
-        nodes["rings_open"].inputs["Count"].default_value = n
-        nodes["rings_closed"].inputs["Resolution"].default_value = n
-        nodes["closed"].inputs["Switch"].default_value = closed
-        nodes["profile"].inputs["Resolution"].default_value = k
-        nodes["caps"].inputs["Fill Caps"].default_value = caps and not closed
-        nodes["ring"].inputs[1].default_value = k
-        nodes["corner"].inputs[1].default_value = k
-        nodes["section"].inputs[1].default_value = n
         obj = bpy.data.objects.new("_bp_tube_src", src)
         bpy.context.scene.collection.objects.link(obj)
-        obj.modifiers.new("tube", "NODES").node_group = tree
+        mod = obj.modifiers.new("tube", "NODES")
+        mod.node_group = tree
+        ids = _tube_input_ids(tree)
+        for label, value in (("Rings", n), ("Sides", k), ("Closed", bool(closed)),
+                             ("Caps", bool(caps and not closed))):  # fmt: skip
+            _set_modifier_input(mod, ids[label], value)
+        stage.done("setup")
         dg = bpy.context.evaluated_depsgraph_get()
+        stage.done("GN eval")
         me = bpy.data.meshes.new_from_object(obj.evaluated_get(dg))
         me.name = name
         for key in ("bp_n", "bp_b", "bp_rx", "bp_ry"):
             a = me.attributes.get(key)
             if a is not None:
                 me.attributes.remove(a)
+        stage.done("new_from_object")
         return me
     finally:
         if obj is not None:
             bpy.data.objects.remove(obj)
         bpy.data.meshes.remove(src)
+        stage.done("cleanup")
 
 
 def mesh_object(

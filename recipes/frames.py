@@ -9,17 +9,21 @@ one-sided end differences.
 The technique, "Frame Propagation": server/catalogue/techniques/rotation-minimizing-frames.toml.
 
 Vectorized: every step's double reflection is a rotation computed in closed form for all steps at
-once; the running product of those rotations is a parallel prefix scan over quaternions
-(log2(n) batched products), so there is no per-point Python loop.
+once, and the transport is one cumulative sum of angles, so there is no per-point Python loop.
+Where the compiled kernels are built (recipes/native, src/frames.c) the same steps run there, one
+pass per stage, in numpy's operation order: on this build the frames are the numpy path's to the
+bit, and within 1e-12 wherever numpy's einsum or libm rounds otherwise
+(tests/core/test_native_frames.py). The numpy code below is the fallback and the reference.
 """
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass
 
 import numpy as np
 
-from . import checks
+from . import checks, native
 from .errors import InvalidInput
 from .quaternions import quat_rotate
 
@@ -72,6 +76,9 @@ def stencil_tangents(points: np.ndarray, closed: bool = False, width: int = 5) -
     runs over the stencil's width only. Where the derivative vanishes (a cusp) the chord
     bisector is used.
     """
+    fast = _native_tangents("bp_frames_stencil_tangents", points, closed, width)
+    if fast is not None:
+        return fast
     n = len(points)
     # Layout (w, n): every operation below is a contiguous pass over all points.
     if closed:
@@ -118,8 +125,46 @@ def stencil_tangents(points: np.ndarray, closed: bool = False, width: int = 5) -
     return _normalize(d)
 
 
+def _native_tangents(
+    kernel: str, points: np.ndarray, closed: bool, width: int | None = None
+) -> np.ndarray | None:
+    """Unit tangents (n, 3) by the compiled kernel (stencil or chord), or None: no library,
+    or an input the kernel does not take (too few points, a stencil under one point)."""
+    n = len(points)
+    if n < (3 if closed else 2) or (width is not None and width < 1):
+        return None
+    args: list[object] = [native.P, native.I64, native.I64]
+    if width is not None:
+        args += [native.I64, native.I64]  # width, threads
+    fn = native.function(kernel, native.I64 if width is not None else None, *args, native.P)
+    if fn is None:
+        return None
+    pts = np.ascontiguousarray(points, dtype=np.float64)
+    out = np.empty((n, 3))
+    call = [native.ptr(pts, np.float64), n, int(closed)]
+    if width is not None:
+        call += [width, kernel_threads()]
+    if fn(*call, native.ptr(out, np.float64)) not in (0, None):  # -1: out of memory
+        return None
+    return out
+
+
+def kernel_threads() -> int:
+    """Threads the frame kernels may split a long curve among: the cores this process may
+    use, at most 4 (they take one below a few thousand points; any count gives the same
+    bits)."""
+    try:
+        cores = len(os.sched_getaffinity(0))
+    except (AttributeError, OSError):
+        cores = os.cpu_count() or 1
+    return max(1, min(4, cores))
+
+
 def _chord_tangents(points: np.ndarray, closed: bool) -> np.ndarray:
     """Unit tangents as the bisector of the adjacent unit chords (robust at sharp kinks)."""
+    fast = _native_tangents("bp_frames_chord_tangents", points, closed)
+    if fast is not None:
+        return fast
     if closed:
         fwd = _normalize(np.roll(points, -1, axis=0) - points)
         back = np.roll(fwd, 1, axis=0)
@@ -245,6 +290,9 @@ def rotation_minimizing_frames(
             raise InvalidInput(f"{field}[0]", "has no computable direction at its start")
         raise InvalidInput("initial_normal", "must not be parallel to the first tangent")
 
+    fast = _native_transport(pts, tan, closed, r0)
+    if fast is not None:
+        return Frames(points=pts, tangents=tan, normals=fast[0], binormals=fast[1])
     if closed:
         # Transport once around, through the closing chord back to point 0.
         loop_pts = np.vstack([pts, pts[:1]])
@@ -278,6 +326,29 @@ def rotation_minimizing_frames(
     return Frames(points=pts, tangents=tan, normals=normals, binormals=binormals)
 
 
+def _native_transport(
+    pts: np.ndarray, tan: np.ndarray, closed: bool, r0: np.ndarray
+) -> tuple[np.ndarray, np.ndarray] | None:
+    """(normals, binormals) by the compiled kernel (the transport below, from unit tangents
+    and the first normal), or None without the library."""
+    fn = native.function(
+        "bp_frames_transport", native.I64, native.P, native.P, native.I64, native.I64,
+        native.P, native.I64, native.P, native.P,
+    )  # fmt: skip
+    if fn is None:
+        return None
+    f64 = np.float64
+    p = np.ascontiguousarray(pts, dtype=f64)
+    t = np.ascontiguousarray(tan, dtype=f64)
+    r = np.ascontiguousarray(r0, dtype=f64)
+    normals, binormals = np.empty((len(p), 3)), np.empty((len(p), 3))
+    status = fn(
+        native.ptr(p, f64), native.ptr(t, f64), len(p), int(closed), native.ptr(r, f64),
+        kernel_threads(), native.ptr(normals, f64), native.ptr(binormals, f64),
+    )  # fmt: skip
+    return None if status != 0 else (normals, binormals)
+
+
 def _rotate_about(v: np.ndarray, axis: np.ndarray, angle: np.ndarray) -> np.ndarray:
     """Rodrigues rotation of vectors v (n, 3) about unit axes (n, 3) by angles (n,) radians."""
     c = np.cos(angle)[:, None]
@@ -288,6 +359,20 @@ def _rotate_about(v: np.ndarray, axis: np.ndarray, angle: np.ndarray) -> np.ndar
 
 def validate_spine(pts: np.ndarray, closed: bool, field: str = "spine") -> None:
     """Refuse repeated consecutive points (they have no direction); field names the index."""
+    fn = native.function("bp_frames_repeated_point", native.I64, native.P, native.I64, native.I64)
+    if fn is not None and pts.ndim == 2 and pts.shape[1] == 3 and pts.dtype == np.float64:
+        p = np.ascontiguousarray(pts)
+        i = int(fn(native.ptr(p, np.float64), len(p), int(closed)))
+        if i < 0:
+            return
+        if i < len(p):
+            raise InvalidInput(
+                f"{field}[{i}]", "repeats the previous point; consecutive points must differ"
+            )
+        raise InvalidInput(
+            f"{field}[{len(pts) - 1}]",
+            f"repeats {field}[0]; for closed=True give each point once (the loop closes itself)",
+        )
     seg = np.linalg.norm(np.diff(pts, axis=0), axis=1)
     extent = float((pts.max(axis=0) - pts.min(axis=0)).max()) if len(pts) else 0.0
     tol = 1e-9 * max(extent, 1e-9)

@@ -32,8 +32,10 @@ def curve_spine(name: str, field: str = "spine_object") -> np.ndarray:
 def build_vessel(req: Request) -> dict[str, Any]:
     """Sweep a circle or a custom section along the spine with rotation-minimizing frames.
 
-    builder "geometry_nodes" (default) has Blender's C++ lay out the tube from our frames;
-    "numpy" writes the core's own sweep arrays. Both give the same mesh (tests check it).
+    builder "geometry_nodes" (default) gives Blender's Curve to Mesh layout from our frames
+    (meshes.tube_mesh: written in one pass by the compiled kernel where it is built, else laid
+    out by a node tree); "numpy" writes the core's own sweep arrays. Both give the same faces,
+    corners and positions (tests check it).
     """
     a: BuildVesselArgs = req.params
     if a.spine_object is not None:
