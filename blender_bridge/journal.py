@@ -112,6 +112,8 @@ def save(path: Path, token: str | None = None, before_rename: Any = None) -> Non
     # Unpredictable, in a folder nobody else can write: no planted file or symlink to follow.
     tmp = folder / f".{path.stem}.{secrets.token_hex(8)}.tmp.blend"
     scene = bpy.context.scene if token is not None else None
+    # The view layer as the scene is now (calls skip the evaluation that used to sync it).
+    bpy.context.view_layer.update()
     try:
         if scene is not None:
             scene[TOKEN_PROPERTY] = token

@@ -30,6 +30,9 @@ def confined_path(out_dir: Path, relative: Any, suffix: str, field: str = "path"
 def _write(fmt: str, tmp: Path, objs: list[Any] | None) -> None:
     """Run fmt's exporter into tmp (only objs, when given, selected meanwhile)."""
     view_layer = bpy.context.view_layer
+    # Objects added or removed since the last evaluation are not in the layer's list until
+    # it is synced (calls no longer evaluate the depsgraph when they need not: meshes.py).
+    view_layer.update()
     selected = [o for o in view_layer.objects if o.select_get()]
     try:
         if objs is not None:
