@@ -32,6 +32,7 @@ import numpy as np
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
+from . import native
 from .mesh import MeshArrays
 from .meshops import six_volume_terms
 from .sets import unique
@@ -213,11 +214,22 @@ def mesh_stats(mesh: MeshArrays, volume_always: bool = False) -> dict[str, Any]:
     edge has two consistently oriented faces, whatever the positions. Triangles are the
     faces' fans (mesh.fan_triangles), area and volume summed over them.
 
-    A closed, consistently oriented mesh (the usual answer) takes a fast path of two sorts
-    and a walk about each vertex (_closed_twins, _bowtie_vertices); any other mesh the
-    general one (edge table by np.unique, fans as graph components). Both give the numbers
-    the one general path gave (tests/core/test_measure_fast.py).
+    Computed by the compiled kernels (recipes/native/src/measure.c, `_native_stats`) where
+    the library is built, else by numpy (`_numpy_mesh_stats`); both give the same dict, the
+    numbers the one general path gave (tests/core/test_measure_fast.py,
+    test_native_measure.py).
     """
+    stats = _native_stats(mesh, volume_always)
+    if stats is not None:
+        return stats
+    return _numpy_mesh_stats(mesh, volume_always)
+
+
+def _numpy_mesh_stats(mesh: MeshArrays, volume_always: bool = False) -> dict[str, Any]:
+    """mesh_stats by numpy and scipy. A closed, consistently oriented mesh (the usual
+    answer) takes a fast path of two sorts and a walk about each vertex (_closed_twins,
+    _bowtie_vertices); any other mesh the general one (edge table by np.unique, fans as
+    graph components)."""
     v = mesh.vertices.astype(np.float64)
     nv = len(v)
     sizes = mesh.face_sizes.astype(np.int64)
@@ -355,4 +367,106 @@ def mesh_stats(mesh: MeshArrays, volume_always: bool = False) -> dict[str, Any]:
         "closed_shells": closed_shells,
         "is_manifold": is_manifold,
         "watertight": watertight,
+    }
+
+
+def _native_stats(
+    mesh: MeshArrays, volume_always: bool = False, general_only: bool = False
+) -> dict[str, Any] | None:
+    """mesh_stats by the compiled kernels (recipes/native/src/measure.c), or None where they
+    are absent (not built, BP_NATIVE=0) or decline the input (a layout MeshArrays does not
+    make: a face of no corner, an index out of range, another dtype): the numpy path then
+    answers. The same definitions and the same numbers, float for float: the kernels repeat
+    the numpy path's arithmetic in its order (np.sum's pairwise order included).
+    general_only: every vertex by the kernel's general case (tests compare it with the
+    fast case for closed vertices)."""
+    P, I64, F64 = native.P, native.I64, native.F64
+    topology = native.function(
+        "bp_mesh_topology", I64, I64, I64, P, P, I64, P, I64, P, I64, P, P, P
+    )  # fmt: skip
+    geometry = native.function(
+        "bp_mesh_geometry", I64, I64, P, I64, P, P, P, P, P, P, F64, I64, P, P
+    )  # fmt: skip
+    positions = native.function("bp_vertex_positions", I64, I64, P, P, P)
+    if topology is None or geometry is None or positions is None:
+        return None
+    vf, cv, starts, sizes = mesh.vertices, mesh.corner_verts, mesh.face_starts, mesh.face_sizes
+    wire = mesh.edges
+    arrays: list[tuple[np.ndarray, Any, int]] = [
+        (vf, np.float32, 2), (cv, np.int32, 1), (starts, np.int32, 1), (sizes, np.int32, 1),
+        (wire, np.int32, 2),
+    ]  # fmt: skip
+    for arr, dtype, ndim in arrays:
+        if arr.dtype != dtype or arr.ndim != ndim or not arr.flags.c_contiguous:
+            return None
+    if vf.shape[1] != 3 or wire.shape[1] != 2 or len(starts) != len(sizes):
+        return None
+    nv, nf, nc, nw = len(vf), len(sizes), len(cv), len(wire)
+
+    i32, u8, f32, f64 = np.int32, np.uint8, np.float32, np.float64
+    ptr = native.ptr
+    part = np.empty(nv, i32)  # each vertex's piece (its smallest vertex)
+    bad = np.empty(nv, u8)  # pieces that are not closed shells
+    topo = np.zeros(8, np.int64)
+    status = topology(
+        nv, nf, ptr(starts, i32), ptr(sizes, i32), nc, ptr(cv, i32), nw, ptr(wire, i32),
+        int(general_only), ptr(part, i32), ptr(bad, u8), ptr(topo, np.int64),
+    )  # fmt: skip
+    if status < 0:
+        return None
+    n_face_edges, boundary, non_manifold_e, inconsistent, nm_vertices, n_wire, loose, n_parts = (
+        int(x) for x in topo
+    )
+    twin = np.empty(nv, u8)
+    box = np.zeros(9)  # min, max and sum of the coordinates
+    coincident = int(positions(nv, ptr(vf, f32), ptr(twin, u8), ptr(box, f64)))
+    if coincident < 0:
+        return None
+    if coincident and nf:  # a piece is itself closed unless two of ITS vertices coincide
+        twin_v = twin.view(bool)
+        own_twin, _ = coincident_vertices(vf[twin_v], part[twin_v])
+        bad[part[twin_v][own_twin]] = 1
+    lo, hi = box[0:3], box[3:6]
+    dims = hi - lo  # np.ptp's subtraction
+    extent = float(dims.max()) if nv else 0.0
+
+    topo_manifold = nf > 0 and non_manifold_e == 0 and nm_vertices == 0 and inconsistent == 0
+    topo_closed = bool(topo_manifold and boundary == 0)
+    want_volume = topo_closed or (volume_always and nf > 0)
+    apex = box[6:9] / nv if topo_closed else np.zeros(3)  # v.mean(axis=0)'s division
+    sums = np.zeros(2)
+    counts = np.zeros(3, np.int64)
+    status = geometry(
+        nv, ptr(vf, f32), nf, ptr(starts, i32), ptr(sizes, i32), ptr(cv, i32), ptr(part, i32),
+        ptr(bad, u8), ptr(apex, f64), ZERO_WIDTH * max(extent, 1e-30), int(want_volume),
+        ptr(sums, f64), ptr(counts, np.int64),
+    )  # fmt: skip
+    if status < 0:
+        return None
+    n_tri, degenerate, closed_shells = (int(x) for x in counts)
+
+    is_manifold = bool(topo_manifold and coincident == 0)
+    zeros = [0.0, 0.0, 0.0]
+    return {
+        "vertices": nv,
+        "edges": n_face_edges + n_wire,
+        "faces": nf,
+        "triangles": n_tri,
+        "bbox_min": lo.tolist() if nv else zeros,
+        "bbox_max": hi.tolist() if nv else zeros,
+        "dimensions": dims.tolist() if nv else zeros,
+        "area": float(sums[0]),
+        "volume": float(sums[1] / 6.0) if want_volume else None,
+        "boundary_edges": boundary,
+        "non_manifold_edges": non_manifold_e,
+        "non_manifold_vertices": nm_vertices,
+        "inconsistent_edges": inconsistent,
+        "wire_edges": n_wire,
+        "loose_vertices": loose,
+        "degenerate_faces": degenerate,
+        "coincident_vertices": coincident,
+        "parts": n_parts,
+        "closed_shells": closed_shells if nf else 0,
+        "is_manifold": is_manifold,
+        "watertight": bool(is_manifold and boundary == 0 and degenerate == 0),
     }
