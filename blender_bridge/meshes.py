@@ -185,14 +185,18 @@ def mesh_arrays(me: bpy.types.Mesh) -> MeshArrays:
         me.attributes["position"].data.foreach_get("vector", verts)
     corner = np.empty(nc, np.int32)
     starts = np.empty(nf, np.int32)
-    sizes = np.empty(nf, np.int32)
+    sizes = np.empty(0, np.int32)
     if nf:
         me.attributes[".corner_vert"].data.foreach_get("value", corner)
         me.polygons.foreach_get("loop_start", starts)
-        me.polygons.foreach_get("loop_total", sizes)
+        # Faces are stored as offsets: each size is the next start minus its own (reading
+        # loop_total costs 19-32 ms at 320k faces, this ~1 ms).
+        sizes = np.diff(starts, append=np.int32(nc)).astype(np.int32, copy=False)
     edges = np.empty(ne * 2, np.int32)
     if ne:
-        me.edges.foreach_get("vertices", edges)
+        # The edge attribute, not MeshEdge.vertices: the same pairs, 0.8 ms instead of 50-95
+        # ms at 640k edges (Blender 5.0 and 5.2).
+        me.attributes[".edge_verts"].data.foreach_get("value", edges)
     mats = None
     attr = me.attributes.get("material_index")
     if attr is not None and nf:
