@@ -1,14 +1,16 @@
-"""Differential growth with splitting, before and after issue 14's upkeep changes (edge
-table updated after each split and flip round instead of rebuilt; only the faces a round can
-touch examined; forces on coordinate columns). Same process, best of N: the modules as they
-were at baseline.BEFORE_ISSUE_14 against the current ones, results asserted identical.
+"""Differential growth with splitting: the code at baseline.BEFORE_ISSUE_14 (0c6d6ad), the
+current numpy path (BP_NATIVE=0: the edge table updated after each split and flip round
+instead of rebuilt, only the faces a round can touch examined, forces on coordinate columns)
+and the compiled kernels (recipes/native/src/growth.c: the repulsion pairs' tree walk and
+build, the forces, the motion rules, the split and flip rounds). Same process, best of N,
+results asserted identical (all three).
 
     .venv/bin/python benchmarks/bench_growth_upkeep.py [--repeat 2] [--iterations 50]
 
 Surface: the jittered 100 x 100 grid of bench_growth.py (10,000 vertices), full growth with
-noise 0.1; per-iteration time is total / iterations, and the last 10 iterations (the
-largest mesh) are timed on their own from the state after the first ones. Curve: 400
-iterations from a jittered 120-point circle.
+noise 0.1; per-iteration time is total / iterations, the last 10 iterations are timed on
+their own from the state after the first ones, and 5 more from the end state (54k vertices).
+Curve: 400 iterations from a jittered 120-point circle.
 """
 
 from __future__ import annotations
@@ -34,6 +36,7 @@ from bench_growth import jittered_grid
 import recipes.growth_curve as curve_now
 import recipes.growth_forces as forces_now
 import recipes.growth_surface as surface_now
+from recipes import native
 
 
 def before_modules() -> tuple[ModuleType, ModuleType]:
@@ -56,45 +59,80 @@ def best(fn: Callable[[], Any], repeat: int) -> tuple[float, Any]:
     return t_best, out
 
 
+def kernels(on: bool) -> None:
+    """Switch the compiled kernels on or off (recipes.native reads BP_NATIVE on every call)."""
+    os.environ["BP_NATIVE"] = "1" if on else "0"
+    assert (native.lib() is not None) == on, "build the kernels: python -m recipes.native"
+
+
+def timed(label: str, fn: Callable[[], Any], repeat: int) -> tuple[str, float, Any]:
+    """(label, best time, result) of fn, on the path label names ("kernel" or not)."""
+    kernels(label == "kernel")
+    t, r = best(fn, repeat)
+    kernels(True)
+    return label, t, r
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--repeat", type=int, default=2)
     ap.add_argument("--iterations", type=int, default=50)
     args = ap.parse_args()
+    kernels(True)
     print(f"load average {os.getloadavg()[0]:.2f}, {os.cpu_count()} CPUs, best of {args.repeat}")
     old_s, old_c = before_modules()
     V, F = jittered_grid()
     it = args.iterations
     pre = it - 10
-    rows = []
-    for label, mod in (("before", old_s), ("after", surface_now)):
-        run = partial(mod.grow_surface, V, F, iterations=it, noise=0.1)
-        t, r = best(run, args.repeat)
-        rows.append((label, t, r))
-    (_, t0, r0), (_, t1, r1) = rows
-    assert np.array_equal(r0.mesh.vertices, r1.mesh.vertices) and r0.stats == r1.stats
-    assert np.array_equal(r0.mesh.corner_verts, r1.mesh.corner_verts)
-    nv = r1.stats["vertices"]
-    print(f"surface, {it} iterations, 10,000 -> {nv:,} vertices: before {t0:.2f} s "
-          f"({t0 / it * 1e3:.0f} ms/it), after {t1:.2f} s ({t1 / it * 1e3:.0f} ms/it), "
-          f"{t0 / t1:.2f}x; identical results")  # fmt: skip
+    paths = (("baseline", old_s), ("numpy", surface_now), ("kernel", surface_now))
+    rows = [timed(label, partial(mod.grow_surface, V, F, iterations=it, noise=0.1), args.repeat)
+            for label, mod in paths]  # fmt: skip
+    ref = rows[0][2]
+    for _, _, r in rows[1:]:
+        assert np.array_equal(ref.mesh.vertices, r.mesh.vertices) and ref.stats == r.stats
+        assert np.array_equal(ref.mesh.corner_verts, r.mesh.corner_verts)
+    nv = ref.stats["vertices"]
+    t0, t1, t2 = (t for _, t, _ in rows)
+    print(f"surface, {it} iterations, 10,000 -> {nv:,} vertices: baseline {t0:.2f} s "
+          f"({t0 / it * 1e3:.0f} ms/it), numpy {t1:.2f} s ({t1 / it * 1e3:.0f} ms/it), "
+          f"kernel {t2:.2f} s ({t2 / it * 1e3:.0f} ms/it); kernel {t1 / t2:.2f}x numpy, "
+          f"{t0 / t2:.2f}x baseline; identical results")  # fmt: skip
     # The last 10 iterations alone, from the state after `pre` (the largest meshes).
     mid = surface_now.grow_surface(V, F, iterations=pre, noise=0.1)
     X, T = mid.mesh.vertices.astype(np.float64), mid.mesh.corner_verts.reshape(-1, 3)
     kw: dict[str, Any] = {"iterations": 10, "noise": 0.1, "rest_length": mid.stats["rest_length"]}
-    ta, ra = best(lambda: old_s.grow_surface(X, T, **kw), args.repeat)
-    tb, rb = best(lambda: surface_now.grow_surface(X, T, **kw), args.repeat)
-    assert np.array_equal(ra.mesh.vertices, rb.mesh.vertices)
-    print(f"surface, 10 iterations from {len(X):,} to {rb.stats['vertices']:,} vertices: "
-          f"before {ta / 10 * 1e3:.0f} ms/it, after {tb / 10 * 1e3:.0f} ms/it, {ta / tb:.2f}x")  # fmt: skip
+    rows = [timed(label, partial(mod.grow_surface, X, T, **kw), args.repeat)
+            for label, mod in paths]  # fmt: skip
+    for _, _, r in rows[1:]:
+        assert np.array_equal(rows[0][2].mesh.vertices, r.mesh.vertices)
+    ta, tb, tc = (t / 10 * 1e3 for _, t, _ in rows)
+    print(f"surface, 10 iterations from {len(X):,} to {rows[0][2].stats['vertices']:,} "
+          f"vertices: baseline {ta:.0f} ms/it, numpy {tb:.0f} ms/it, kernel {tc:.0f} ms/it; "
+          f"kernel {tb / tc:.2f}x numpy, {ta / tc:.2f}x baseline")  # fmt: skip
+    # 5 iterations past the 50-iteration run (the goal's size: 50k vertices and more).
+    end = ref
+    X, T = end.mesh.vertices.astype(np.float64), end.mesh.corner_verts.reshape(-1, 3)
+    kw = {"iterations": 5, "noise": 0.1, "rest_length": end.stats["rest_length"]}
+    rows = [timed(label, partial(mod.grow_surface, X, T, **kw), args.repeat)
+            for label, mod in paths]  # fmt: skip
+    for _, _, r in rows[1:]:
+        assert np.array_equal(rows[0][2].mesh.vertices, r.mesh.vertices)
+    ta, tb, tc = (t / 5 * 1e3 for _, t, _ in rows)
+    print(f"surface, 5 iterations from {len(X):,} to {rows[0][2].stats['vertices']:,} "
+          f"vertices: baseline {ta:.0f} ms/it, numpy {tb:.0f} ms/it, kernel {tc:.0f} ms/it; "
+          f"kernel {tb / tc:.2f}x numpy, {ta / tc:.2f}x baseline")  # fmt: skip
     theta = np.linspace(0, 2 * np.pi, 120, endpoint=False)
     rng = np.random.default_rng(0)
     P = np.c_[np.cos(theta), np.sin(theta)] * (1 + 0.01 * rng.standard_normal((120, 1)))
-    tc0, c0 = best(lambda: old_c.grow_curve(P, iterations=400), args.repeat)
-    tc1, c1 = best(lambda: curve_now.grow_curve(P, iterations=400), args.repeat)
-    assert np.array_equal(c0.points, c1.points) and c0.stats == c1.stats
-    print(f"curve, 400 iterations, 120 -> {c1.stats['vertices']:,} points: before {tc0:.2f} s, "
-          f"after {tc1:.2f} s, {tc0 / tc1:.2f}x; identical results")  # fmt: skip
+    cpaths = (("baseline", old_c), ("numpy", curve_now), ("kernel", curve_now))
+    rows = [timed(label, partial(mod.grow_curve, P, iterations=400), args.repeat)
+            for label, mod in cpaths]  # fmt: skip
+    for _, _, c in rows[1:]:
+        assert np.array_equal(rows[0][2].points, c.points) and rows[0][2].stats == c.stats
+    tc0, tc1, tc2 = (t for _, t, _ in rows)
+    print(f"curve, 400 iterations, 120 -> {rows[0][2].stats['vertices']:,} points: baseline "
+          f"{tc0:.2f} s, numpy {tc1:.2f} s, kernel {tc2:.2f} s; kernel {tc1 / tc2:.2f}x numpy, "
+          f"{tc0 / tc2:.2f}x baseline; identical results")  # fmt: skip
     print(f"load average after: {os.getloadavg()[0]:.2f}")
 
 

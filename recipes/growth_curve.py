@@ -20,7 +20,8 @@ from .growth_forces import (
     _clamp,
     _common,
     _direction,
-    _grow_rest,
+    _grow_rest_edges,
+    _kernel_pairs,
     _limit_short,
     _Noise,
     _params,
@@ -185,22 +186,29 @@ def grow_curve(
     since = opts["rebuild_every"]
     topo_changed = True
     pairs = np.zeros((0, 2), np.int64)
+    repel = None  # the repulsion, when the pair kernel summed it with the pairs
     for it in range(1, n_it + 1):
         n = len(X)
         idx = np.arange(n)
         E = np.stack([idx, np.roll(idx, -1)], axis=1)
         if opts["repulsion"] > 0 and (topo_changed or since >= opts["rebuild_every"]):
             reach = R + 2.0 * step * opts["rebuild_every"]
-            pairs = cKDTree(X).query_pairs(reach, output_type="ndarray").astype(np.int64)
-            if len(pairs):
+            fast, repel = _kernel_pairs(X, reach, 2, None, R, opts["repulsion"], _repulsion_forces)
+            pairs = (
+                fast
+                if fast is not None
+                else cKDTree(X).query_pairs(reach, output_type="ndarray").astype(np.int64)
+            )
+            if fast is None and len(pairs):
                 pairs = np.sort(pairs, axis=1)
                 gap = pairs[:, 1] - pairs[:, 0]
                 pairs = pairs[(gap != 1) & (gap != n - 1)]
             since = 0
         since += 1
-        rest = _grow_rest(rest, g, 0.5 * (w + w[E[:, 1]]), 1.25 * s)
+        rest = _grow_rest_edges(rest, g, w, E, 1.25 * s)  # w[E[:, 0]] is w
         force = _spring_forces(X, E, rest, opts["attraction"])
-        force += _repulsion_forces(X, pairs, R, opts["repulsion"])
+        force += repel if repel is not None else _repulsion_forces(X, pairs, R, opts["repulsion"])
+        repel = None
         if field is not None:
             force += (opts["noise"] * L) * field(X)
         if dvec is not None and opts["direction_strength"] != 0:

@@ -4,6 +4,11 @@ What surface and curve growth both use: the limits, parameter checks and default
 (springs, repulsion, umbrella smoothing, seeded plane-wave noise) and the motion rules (step
 clamp, min-length limiter). Surfaces: :mod:`recipes.growth_surface`; curves:
 :mod:`recipes.growth_curve`.
+
+Compiled kernels (recipes/native/src/growth.c) replace the forces, the motion rules and the
+repulsion pairs' search where the library is built (and BP_NATIVE is not 0); each mirrors the
+numpy function it replaces, operation by operation, so a seeded run is the same to the bit
+either way (tests/core/test_native_growth.py). The numpy code below is the fallback.
 """
 
 from __future__ import annotations
@@ -12,8 +17,9 @@ from collections.abc import Callable
 from typing import Any
 
 import numpy as np
+from scipy.spatial import cKDTree
 
-from . import checks
+from . import checks, native
 from .errors import InvalidInput
 from .sets import unique
 
@@ -82,6 +88,21 @@ def _grow_rest(rest: np.ndarray, g: float, w_edge: np.ndarray, cap: float) -> np
     return np.minimum(rest * (1.0 + g * w_edge), np.maximum(rest, cap))
 
 
+def _grow_rest_edges(
+    rest: np.ndarray, g: float, w: np.ndarray, E: np.ndarray, cap: float
+) -> np.ndarray:
+    """_grow_rest(rest, g, 0.5 * (w[E[:, 0]] + w[E[:, 1]]), cap)."""
+    P, I64, F64 = native.P, native.I64, native.F64
+    fn = _kernel("bp_growth_rest", P, P, P, I64, F64, F64, P)
+    if fn is None or g == 0:
+        return _grow_rest(rest, g, 0.5 * (w[E[:, 0]] + w[E[:, 1]]), cap)
+    rc, wc, Ec = _f64(rest), _f64(w), _i64(E)
+    out = np.empty(len(rc))
+    fn(rc.ctypes.data, wc.ctypes.data, Ec.ctypes.data, len(Ec), float(g), float(cap),
+       out.ctypes.data)  # fmt: skip
+    return out
+
+
 def _weights(weights: Any, n: int) -> np.ndarray:
     if weights is None:
         return np.ones(n)
@@ -142,6 +163,236 @@ def _common(
     return out
 
 
+def _f64(a: np.ndarray) -> np.ndarray:
+    return np.ascontiguousarray(a, dtype=np.float64)
+
+
+def _i64(a: np.ndarray) -> np.ndarray:
+    return np.ascontiguousarray(a, dtype=np.int64)
+
+
+def _kernel(name: str, *argtypes: Any) -> Any | None:
+    """The growth kernel `name` (returning int64), or None: numpy path."""
+    return native.function(name, native.I64, *argtypes)
+
+
+def _check(status: int) -> int:
+    if status == -2:
+        raise MemoryError("growth kernel: out of memory")
+    return status
+
+
+# ------------------------------------------------------------- repulsion pairs ----------
+#
+# The numpy paths take cKDTree(X).query_pairs(r, output_type="ndarray"): its order (the tree
+# walk's) is the order the repulsion forces are summed in, so the kernel gives the same pairs
+# in the same order: bp_growth_pairs walks scipy's tree as query_pairs does, and
+# bp_growth_pairs_built first builds that tree itself (scipy's build with libstdc++'s
+# nth_element and partition). Each is checked once per process against scipy on a few point
+# sets (the walk: pairs array for array; the build: indices and node buffer) and used only
+# where it agrees; a scipy or C++ library that differs keeps scipy's tree or query_pairs.
+
+#: per process: whether the walk / the build agreed with scipy on the check sets (None: not
+#: checked yet)
+_pairs_ok: bool | None = None
+_build_ok: bool | None = None
+#: pairs per point of the last search (sizes the next output buffer)
+_pairs_per_point = [12.0]
+
+_NODE_FIELDS = [0, 1, 2, 3, 4, 7, 8]  # ckdtreenode's words but the two pointers
+
+
+def _run_pairs(call: Callable[[np.ndarray, int], int], n: int) -> np.ndarray | None:
+    """Run a pair kernel into an output buffer sized from the last search, again with room
+    when it did not fit; None when the kernel declines."""
+    cap = int(n * _pairs_per_point[0] * 1.25) + 1024
+    while True:
+        out = np.empty((cap, 2), np.int64)
+        got = _check(call(out, cap))
+        if got < 0:
+            return None
+        if got <= cap:
+            _pairs_per_point[0] = max(got / max(n, 1), 1.0)
+            return out[:got]
+        cap = got
+
+
+def _tree_pairs(
+    tree: cKDTree,
+    r: float,
+    mode: int,
+    E: np.ndarray | None,
+    rep: tuple[float, float, np.ndarray] | None = None,
+) -> np.ndarray | None:
+    """bp_growth_pairs on a built tree: query_pairs(r, output_type="ndarray") as int64, less
+    mesh edges (mode 1, E sorted) or curve neighbours (mode 2); None without the kernel.
+    rep (R, k, out (n, 3)): also _repulsion_forces(tree.data, pairs, R, k) into out."""
+    P, I64, F64 = native.P, native.I64, native.F64
+    fn = _kernel("bp_growth_pairs", P, I64, P, I64, I64, P, P, P, F64, I64, P, I64, P, I64, F64,
+                 F64, P)  # fmt: skip
+    if fn is None:
+        return None
+    nodes = np.frombuffer(tree.__getstate__()[0], dtype=np.int64)
+    data = _f64(tree.data)
+    n, m = data.shape
+    if nodes.size % 9 or m > 8:
+        return None
+    indices, mins, maxes = _i64(tree.indices), _f64(tree.mins), _f64(tree.maxes)
+    edges = _i64(E) if E is not None else np.zeros((0, 2), np.int64)
+    return _run_pairs(
+        lambda out, cap: fn(
+            nodes.ctypes.data, nodes.size // 9, data.ctypes.data, n, m, indices.ctypes.data,
+            mins.ctypes.data, maxes.ctypes.data, float(r), mode, edges.ctypes.data,
+            len(edges), out.ctypes.data, cap, *_rep_args(rep, data),
+        ),
+        n,
+    )  # fmt: skip
+
+
+def _rep_args(rep: tuple[float, float, np.ndarray] | None, data: np.ndarray) -> tuple[Any, ...]:
+    if rep is None:
+        return 0.0, 0.0, None
+    R, k, out = rep
+    if out.shape != data.shape or out.dtype != np.float64 or not out.flags.c_contiguous:
+        raise ValueError("repulsion output must be a C-contiguous float64 array like X")
+    return float(R), float(k), out.ctypes.data
+
+
+def _built_pairs(
+    X: np.ndarray,
+    r: float,
+    mode: int,
+    E: np.ndarray | None,
+    rep: tuple[float, float, np.ndarray] | None = None,
+) -> np.ndarray | None:
+    """bp_growth_pairs_built: _tree_pairs(cKDTree(X), ...) with the kernel's own tree build;
+    None without the kernel or for points it does not take (not (n, 3), not finite)."""
+    P, I64, F64 = native.P, native.I64, native.F64
+    fn = _kernel("bp_growth_pairs_built", P, I64, I64, F64, I64, P, I64, P, I64, F64, F64, P)
+    if fn is None or X.ndim != 2 or X.shape[1] != 3 or len(X) == 0:
+        return None
+    data = _f64(X)
+    edges = _i64(E) if E is not None else np.zeros((0, 2), np.int64)
+    return _run_pairs(
+        lambda out, cap: fn(
+            data.ctypes.data, len(data), 3, float(r), mode, edges.ctypes.data, len(edges),
+            out.ctypes.data, cap, *_rep_args(rep, data),
+        ),
+        len(data),
+    )  # fmt: skip
+
+
+def _kdtree_native(X: np.ndarray) -> tuple[np.ndarray, ...] | None:
+    """The kernel's tree of X (n, 3): (indices, nodes (k, 9) int64 words, mins, maxes), as
+    cKDTree(X) holds them; None without the kernel."""
+    P, I64 = native.P, native.I64
+    fn = _kernel("bp_growth_kdtree", P, I64, I64, I64, P, P, I64, P, P)
+    if fn is None:
+        return None
+    data = _f64(X)
+    n = len(data)
+    indices = np.empty(n, np.int64)
+    cap = 4 * n // 8 + 64
+    nodes = np.zeros((cap, 9), np.int64)
+    mins, maxes = np.empty(3), np.empty(3)
+    got = _check(fn(data.ctypes.data, n, 3, 16, indices.ctypes.data, nodes.ctypes.data, cap,
+                    mins.ctypes.data, maxes.ctypes.data))  # fmt: skip
+    if got < 0 or got > cap:
+        return None
+    return indices, nodes[:got], mins, maxes
+
+
+def _check_sets() -> list[tuple[np.ndarray, float]]:
+    """Point sets the pair kernels are checked on: uniform, clustered, flat, repeated and
+    rounded points (ties in the median searches), a small and a larger set."""
+    rng = np.random.default_rng(14)
+    flat = np.c_[rng.random((1500, 2)), np.zeros(1500)]
+    dup = np.repeat(rng.random((300, 3)), 3, axis=0)
+    grid = np.round(rng.random((3000, 3)), 2)
+    return [(rng.random((2000, 3)), 0.09), (rng.normal(size=(1500, 3)) ** 3, 0.2),
+            (flat, 0.05), (dup, 0.15), (grid, 0.05), (rng.random((20, 3)), 0.5),
+            (rng.random((20000, 3)), 0.04)]  # fmt: skip
+
+
+def _pairs_native_ok() -> bool:
+    """Once per process: bp_growth_pairs against scipy's query_pairs on the check sets, array
+    for array, and bp_growth_kdtree against cKDTree's indices and nodes (_build_ok)."""
+    global _pairs_ok, _build_ok
+    if native.lib() is None:
+        return False
+    if _pairs_ok is None:
+        hint = _pairs_per_point[0]
+        pairs_ok = build_ok = True
+        for pts, r in _check_sets():
+            tree = cKDTree(pts)
+            got = _tree_pairs(tree, r, 0, None)
+            want = tree.query_pairs(r, output_type="ndarray").astype(np.int64).reshape(-1, 2)
+            pairs_ok = pairs_ok and got is not None and np.array_equal(got, want)
+            own = _kdtree_native(pts)
+            theirs = np.frombuffer(tree.__getstate__()[0], dtype=np.int64).reshape(-1, 9)
+            build_ok = (
+                build_ok
+                and own is not None
+                and np.array_equal(own[0], tree.indices)
+                and own[1].shape == theirs.shape
+                and np.array_equal(own[1][:, _NODE_FIELDS], theirs[:, _NODE_FIELDS])
+                and np.array_equal(own[2], tree.mins)
+                and np.array_equal(own[3], tree.maxes)
+            )
+        _pairs_ok, _build_ok = pairs_ok, pairs_ok and build_ok
+        _pairs_per_point[0] = hint
+    return _pairs_ok
+
+
+def _native_pairs(X: np.ndarray, r: float, mode: int, E: np.ndarray | None) -> np.ndarray | None:
+    """cKDTree(X).query_pairs(r) as the numpy paths filter it (mode 1: not edges of E; mode
+    2: not curve neighbours), by the kernel, in query_pairs' order; None: numpy path."""
+    if not _pairs_native_ok():
+        return None
+    if _build_ok:
+        got = _built_pairs(X, r, mode, E)
+        if got is not None:
+            return got
+    return _tree_pairs(cKDTree(X), r, mode, E)
+
+
+def _native_pairs_repulsion(
+    X: np.ndarray, r: float, mode: int, E: np.ndarray | None, R: float, k: float
+) -> tuple[np.ndarray, np.ndarray] | None:
+    """(_native_pairs(X, r, mode, E), _repulsion_forces(X, those pairs, R, k)) in one walk:
+    the forces summed as the pairs come out, in their order; None: numpy path."""
+    if not _pairs_native_ok() or X.dtype != np.float64 or X.ndim != 2 or X.shape[1] != 3:
+        return None
+    Xc = _f64(X)
+    out = np.empty_like(Xc)
+    got = _built_pairs(Xc, r, mode, E, (R, k, out)) if _build_ok else None
+    if got is None:
+        tree = cKDTree(Xc)
+        if not np.shares_memory(tree.data, Xc):
+            return None
+        got = _tree_pairs(tree, r, mode, E, (R, k, out))
+    return None if got is None else (got, out)
+
+
+def _kernel_pairs(
+    X: np.ndarray,
+    reach: float,
+    mode: int,
+    E: np.ndarray | None,
+    R: float,
+    k: float,
+    repulsion: Callable[..., np.ndarray],
+) -> tuple[np.ndarray | None, np.ndarray | None]:
+    """(pairs, their repulsion) by the pair kernel for a growth loop, or (None, None): numpy
+    path. repulsion: the loop's _repulsion_forces; where a test replaced it, the pairs only
+    (repulsion None: the loop calls its own)."""
+    if repulsion is _repulsion_forces:
+        found = _native_pairs_repulsion(X, reach, mode, E, R, k)
+        if found is not None:
+            return found
+    return _native_pairs(X, reach, mode, E), None
+
+
 def _edge_vectors(X: np.ndarray, E: np.ndarray) -> tuple[np.ndarray, ...]:
     """(dx, dy, dz, length) of every edge E (e, 2) from E[:, 0] to E[:, 1], each (e,): 1-D
     gathers of the coordinate columns (several times faster than row gathers of the (n, 3)
@@ -166,6 +417,14 @@ def _edge_norms(X: np.ndarray, E: np.ndarray) -> np.ndarray:
 
 def _spring_forces(X: np.ndarray, E: np.ndarray, rest: np.ndarray, k: float) -> np.ndarray:
     """Spring force on every vertex (n, 3): edges E (e, 2) toward their rest lengths (e,)."""
+    P, I64, F64 = native.P, native.I64, native.F64
+    fn = _kernel("bp_growth_springs", P, I64, P, I64, P, F64, P)
+    if fn is not None and X.dtype == np.float64:
+        Xc, Ec, rc = _f64(X), _i64(E), _f64(rest)
+        out = np.empty_like(Xc)
+        _check(fn(Xc.ctypes.data, len(Xc), Ec.ctypes.data, len(Ec), rc.ctypes.data, float(k),
+                  out.ctypes.data))  # fmt: skip
+        return out
     dx, dy, dz, ln = _edge_vectors(X, E)
     g = k * (ln - rest) / np.maximum(ln, 1e-300)
     n = len(X)
@@ -179,6 +438,13 @@ def _spring_forces(X: np.ndarray, E: np.ndarray, rest: np.ndarray, k: float) -> 
 def _smoothing_forces(X: np.ndarray, E: np.ndarray, k: float) -> np.ndarray:
     """Umbrella (Laplacian) force k * (mean of the 1-ring - x): a bending resistance that keeps
     growing surfaces smooth (springs alone do not resist folding)."""
+    P, I64, F64 = native.P, native.I64, native.F64
+    fn = _kernel("bp_growth_smoothing", P, I64, P, I64, F64, P)
+    if fn is not None and X.dtype == np.float64:
+        Xc, Ec = _f64(X), _i64(E)
+        out = np.empty_like(Xc)
+        _check(fn(Xc.ctypes.data, len(Xc), Ec.ctypes.data, len(Ec), float(k), out.ctypes.data))
+        return out
     n = len(X)
     deg = np.bincount(E.ravel(), minlength=n).astype(np.float64)
     acc = np.empty_like(X)
@@ -197,6 +463,14 @@ def _linked(pairs: np.ndarray, edge_keys: np.ndarray, n: int) -> np.ndarray:
 
 
 def _repulsion_forces(X: np.ndarray, pairs: np.ndarray, R: float, k: float) -> np.ndarray:
+    P, I64, F64 = native.P, native.I64, native.F64
+    fn = _kernel("bp_growth_repulsion", P, I64, P, I64, F64, F64, P)
+    if fn is not None and X.dtype == np.float64:
+        Xc, pc = _f64(X), _i64(pairs).reshape(-1, 2)
+        out = np.empty_like(Xc)
+        _check(fn(Xc.ctypes.data, len(Xc), pc.ctypes.data, len(pc), float(R), float(k),
+                  out.ctypes.data))  # fmt: skip
+        return out
     n = len(X)
     out = np.zeros_like(X)
     if len(pairs) == 0 or k == 0:
@@ -218,8 +492,23 @@ def _lengths(X: np.ndarray, E: np.ndarray) -> np.ndarray:
     return _edge_vectors(X, E)[3]
 
 
+_lengths_columns = _lengths  # the kernel mirrors this one (a test may patch _lengths)
+
+
 def _limit_short(X: np.ndarray, V: np.ndarray, E: np.ndarray, lo: float) -> tuple[np.ndarray, int]:
     """Zero the step of both ends of every edge the step would make < lo and shorter."""
+    P, I64, F64 = native.P, native.I64, native.F64
+    fn = _kernel("bp_growth_limit", P, P, I64, P, I64, F64, I64)
+    if (
+        fn is not None
+        and X.dtype == V.dtype == np.float64
+        and V.flags.c_contiguous
+        and _lengths is _lengths_columns
+    ):
+        Xc, Ec = _f64(X), _i64(E)
+        frozen = _check(fn(Xc.ctypes.data, V.ctypes.data, len(V), Ec.ctypes.data, len(Ec),
+                           float(lo), _MAX_LIMIT_ROUNDS))  # fmt: skip
+        return V, frozen
     old = _lengths(X, E)
     frozen = 0
     for _ in range(_MAX_LIMIT_ROUNDS):
@@ -236,11 +525,36 @@ def _limit_short(X: np.ndarray, V: np.ndarray, E: np.ndarray, lo: float) -> tupl
 
 
 def _clamp(V: np.ndarray, step: float) -> np.ndarray:
+    fn = _kernel("bp_growth_clamp", native.P, native.I64, native.F64)
+    if fn is not None and V.dtype == np.float64 and V.flags.c_contiguous and V.ndim == 2:
+        fn(V.ctypes.data, len(V), float(step))
+        return V
     ln = np.linalg.norm(V, axis=1)
     over = ln > step
     if over.any():
         V[over] *= (step / ln[over])[:, None]
     return V
+
+
+def _step(
+    vel: np.ndarray,
+    force: np.ndarray,
+    factor: np.ndarray,
+    damping: float,
+    time_step: float,
+    step: float,
+) -> np.ndarray:
+    """_clamp(damping * vel + time_step * factor[:, None] * force, step): the damped
+    velocity update, clamped."""
+    P, I64, F64 = native.P, native.I64, native.F64
+    fn = _kernel("bp_growth_step", P, P, P, I64, F64, F64, F64, P)
+    if fn is None or not (vel.dtype == force.dtype == factor.dtype == np.float64):
+        return _clamp(damping * vel + time_step * factor[:, None] * force, step)
+    v, f, w = _f64(vel), _f64(force), _f64(factor)
+    out = np.empty_like(v)
+    fn(v.ctypes.data, f.ctypes.data, w.ctypes.data, len(v), float(damping), float(time_step),
+       float(step), out.ctypes.data)  # fmt: skip
+    return out
 
 
 def _edge_stats(X: np.ndarray, E: np.ndarray) -> tuple[float, float]:

@@ -1,6 +1,10 @@
 """Differential growth of triangle surfaces: :func:`grow_surface`, its longest-edge splits
 and Delaunay flips (model and guarantees: the :mod:`recipes.growth` docstring; the shared
 forces and motion rules: :mod:`recipes.growth_forces`).
+
+The split and flip rounds run as compiled kernels where the library is built
+(recipes/native/src/growth.c: bp_growth_split_*, bp_growth_flip_*), each the numpy round's
+result to the bit, edge table upkeep included; the numpy code is the fallback.
 """
 
 from __future__ import annotations
@@ -11,16 +15,20 @@ from typing import Any
 import numpy as np
 from scipy.spatial import cKDTree
 
-from . import checks
+from . import checks, native
 from .errors import InvalidInput
 from .growth_forces import (
     _MAX_SPLIT_ROUNDS,
     Progress,
-    _clamp,
+    _check,
     _common,
     _direction,
     _edge_norms,
-    _grow_rest,
+    _f64,
+    _grow_rest_edges,
+    _i64,
+    _kernel,
+    _kernel_pairs,
     _limit_short,
     _linked,
     _Noise,
@@ -28,6 +36,7 @@ from .growth_forces import (
     _repulsion_forces,
     _smoothing_forces,
     _spring_forces,
+    _step,
     _weights,
 )
 from .mesh import MeshArrays
@@ -120,6 +129,77 @@ def _update_edges(
     return E2, FE2, np.bincount(FE2.ravel(), minlength=total), rest2
 
 
+_NUMPY = object()  # a native round's answer when it cannot run: take the numpy round
+
+
+def _split_native(
+    X: np.ndarray,
+    F: np.ndarray,
+    E: np.ndarray,
+    FE: np.ndarray,
+    rest: np.ndarray,
+    extra: list[np.ndarray],
+    s: float,
+    lo: float,
+    room: int,
+    count: np.ndarray | None,
+) -> Any:
+    """_split_surface by bp_growth_split_mark / _apply (same answer), or _NUMPY. count: the
+    faces per edge (bincount of FE) when the caller has it (saves a recount)."""
+    P, I64, F64 = native.P, native.I64, native.F64
+    mark = _kernel("bp_growth_split_mark", P, P, I64, P, I64, F64, P, P, P)
+    apply = _kernel(
+        "bp_growth_split_apply", P, I64, P, I64, P, I64, P, P, P, P, P, I64, I64, P, P, P,
+        F64, F64, P, P, P, P, P, P, P, P,
+    )  # fmt: skip
+    if mark is None or apply is None or X.dtype != np.float64 or X.shape[1:] != (3,):
+        return _NUMPY
+    if any(x.dtype != np.float64 or len(x) != len(X) for x in extra):
+        return _NUMPY
+    X, F, E, FE, rest = _f64(X), _i64(F), _i64(E), _i64(FE), _f64(rest)
+    count = None if count is None else _i64(count)
+    extra = [_f64(x) for x in extra]
+    n, nf, ne = len(X), len(F), len(E)
+    ln = np.empty(ne)
+    ok = np.empty(ne, np.uint8)
+    idx = np.empty(ne, np.int64)
+    k = mark(X.ctypes.data, E.ctypes.data, ne, FE.ctypes.data, nf, float(s), ln.ctypes.data,
+             ok.ctypes.data, idx.ctypes.data)  # fmt: skip
+    if k < 0 or room <= 0:
+        return None
+    idx = idx[:k]
+    if k > room:
+        idx = np.sort(idx[np.argsort(-ln[idx], kind="stable")[:room]])
+        ok[:] = 0
+        ok[idx] = 1
+        k = len(idx)
+    X2 = np.empty((n + k, 3))
+    extra2 = [np.empty((n + k, *x.shape[1:])) for x in extra]
+    src = np.array([x.ctypes.data for x in extra], np.uint64)
+    dst = np.array([x.ctypes.data for x in extra2], np.uint64)
+    width = np.array([int(np.prod(x.shape[1:])) for x in extra], np.int64)
+    F2 = np.empty((nf + 2 * k, 3), np.int64)
+    FE2 = np.empty((nf + 2 * k, 3), np.int64)
+    E2 = np.empty((ne + 3 * k, 2), np.int64)
+    count2 = np.empty(ne + 3 * k, np.int64)
+    rest2 = np.empty(ne + 3 * k)
+    changed = np.empty(max(4 * k, 1), np.int64)
+    res = np.zeros(3, np.int64)
+    _check(
+        apply(
+            X.ctypes.data, n, F.ctypes.data, nf, E.ctypes.data, ne, FE.ctypes.data,
+            None if count is None else count.ctypes.data, rest.ctypes.data, ok.ctypes.data,
+            idx.ctypes.data, k, len(extra), src.ctypes.data, dst.ctypes.data,
+            width.ctypes.data, float(s), float(lo), X2.ctypes.data,
+            F2.ctypes.data, E2.ctypes.data, FE2.ctypes.data, count2.ctypes.data,
+            rest2.ctypes.data, changed.ctypes.data, res.ctypes.data,
+        )
+    )  # fmt: skip
+    nfs, short, total = (int(v) for v in res)
+    return (X2, F2[: nf + nfs], E2[:total], FE2[: nf + nfs], count2[:total], rest2[:total],
+            extra2, k, short, changed[: 2 * nfs])  # fmt: skip
+
+
 def _split_surface(
     X: np.ndarray,
     F: np.ndarray,
@@ -130,14 +210,18 @@ def _split_surface(
     s: float,
     lo: float,
     room: int,
+    count: np.ndarray | None = None,
 ) -> tuple[Any, ...] | None:
     """One round of independent longest-edge bisections (:mod:`recipes.growth` docstring).
 
     Returns None when nothing is split, else (X, F, E, FE, faces_per_edge, rest, extra,
     splits, short, changed faces): the new edges' rest lengths are carried by key (unchanged
     edges keep theirs, halves get half, the new median gets its length clipped to
-    min_length..s).
+    min_length..s). count (faces per edge), where given, only spares the kernel a recount.
     """
+    fast = _split_native(X, F, E, FE, rest, extra, s, lo, room, count)
+    if fast is not _NUMPY:
+        return fast
     ln = _edge_norms(X, E)
     marked = ln > s
     if not marked.any() or room <= 0:
@@ -198,6 +282,70 @@ def _split_surface(
     vals = np.concatenate([rest[idx] / 2, rest[idx] / 2, np.clip(median, lo, s)])
     E2, FE2, count2, rest2 = _update_edges(E, FE, F, len(X), keep, keys, rest, vals, changed)
     return X, F, E2, FE2, count2, rest2, extra, len(idx), short, changed
+
+
+def _flip_native(
+    X: np.ndarray,
+    F: np.ndarray,
+    E: np.ndarray,
+    FE: np.ndarray,
+    count: np.ndarray,
+    rest: np.ndarray,
+    s: float,
+    lo: float,
+    faces: np.ndarray | None,
+    inplace: bool = False,
+) -> Any:
+    """_flip_surface testing the edges of `faces` (None: all) by bp_growth_flip_test, numpy's
+    arccos, bp_growth_flip_apply (same answer), or _NUMPY. inplace: F (int64, contiguous) is
+    the caller's to change: the flipped faces are written into it, no copy."""
+    P, I64, F64 = native.P, native.I64, native.F64
+    test = _kernel("bp_growth_flip_test", P, P, I64, P, P, I64, P, I64, F64, F64, P, P, P, P)
+    apply = _kernel(
+        "bp_growth_flip_apply", P, I64, P, I64, P, P, I64, P, I64, P, P, P, F64, F64, P, P, P,
+        P, P, P,
+    )  # fmt: skip
+    if test is None or apply is None or X.dtype != np.float64 or X.shape[1:] != (3,):
+        return _NUMPY
+    if max(len(X), len(F), len(E)) >= 2**31 - 1:  # the kernel keeps indices in 32 bits
+        return _NUMPY
+    inplace = inplace and F.dtype == np.int64 and F.flags.c_contiguous and F.flags.writeable
+    X, F, E, FE, count, rest = _f64(X), _i64(F), _i64(E), _i64(FE), _i64(count), _f64(rest)
+    nf, ne = len(F), len(E)
+    fc = None if faces is None else _i64(faces)
+    cap = ne if fc is None else min(ne, 3 * len(fc))
+    rows = np.empty((max(cap, 1), 8), np.int64)
+    cos1, cos2, dist = np.empty(max(cap, 1)), np.empty(max(cap, 1)), np.empty(max(cap, 1))
+    k = _check(
+        test(
+            X.ctypes.data, F.ctypes.data, nf, FE.ctypes.data, count.ctypes.data, ne,
+            None if fc is None else fc.ctypes.data, 0 if fc is None else len(fc), float(s),
+            float(lo), rows.ctypes.data, cos1.ctypes.data, cos2.ctypes.data, dist.ctypes.data,
+        )
+    )  # fmt: skip
+    if k <= 0:
+        return None
+    # the angles at p and q as _flip_surface's angle() takes them: numpy's arccos of the
+    # clipped cosines (contiguous arrays, as there)
+    excess = np.arccos(cos1[:k]) + np.arccos(cos2[:k]) - np.pi
+    F2 = F if inplace else np.empty_like(F)
+    E2 = np.empty_like(E)
+    FE2 = np.empty_like(FE)
+    count2 = np.empty(ne, np.int64)
+    rest2 = np.empty(ne)
+    changed = np.empty(2 * k, np.int64)
+    flips = _check(
+        apply(
+            F.ctypes.data, nf, E.ctypes.data, ne, FE.ctypes.data, count.ctypes.data, len(X),
+            rest.ctypes.data, k,
+            rows.ctypes.data, dist.ctypes.data, excess.ctypes.data, float(s), float(lo),
+            F2.ctypes.data, E2.ctypes.data, FE2.ctypes.data, count2.ctypes.data,
+            rest2.ctypes.data, changed.ctypes.data,
+        )
+    )  # fmt: skip
+    if flips == 0:
+        return None
+    return F2, E2, FE2, count2, rest2, flips, changed[: 2 * flips]
 
 
 def _flip_surface(
@@ -330,13 +478,16 @@ def _flips(X, F, E, FE, count, rest, s, lo, stats, faces=None):
 
     faces: the only faces whose edges the first round tests (None: every edge; after the
     vertices moved, any edge may qualify). Each later round tests only the edges of the faces
-    the round before changed.
+    the round before changed. F is grow_surface's own (a copy of the input): the kernel
+    rounds flip its faces in place.
     """
     for _ in range(_FLIP_ROUNDS):
-        consider = None if faces is None else unique(FE[faces].ravel())
-        if consider is not None and len(consider) == 0:
+        if faces is not None and len(faces) == 0:
             break
-        fl = _flip_surface(X, F, E, FE, count, rest, s, lo, consider)
+        fl = _flip_native(X, F, E, FE, count, rest, s, lo, faces, inplace=True)
+        if fl is _NUMPY:
+            consider = None if faces is None else unique(FE[faces].ravel())
+            fl = _flip_surface(X, F, E, FE, count, rest, s, lo, consider)
         if fl is None:
             break
         F, E, FE, count, rest, k, faces = fl
@@ -434,6 +585,7 @@ def grow_surface(
     reason = "completed"
     done = 0
     pairs = np.zeros((0, 2), np.int64)
+    repel = None  # the repulsion, when the pair kernel summed it with the pairs
     since = opts["rebuild_every"]
     topo_changed = True
     for it in range(1, n_it + 1):
@@ -442,28 +594,33 @@ def grow_surface(
             boundary = np.zeros(n, bool)
             boundary[E[count == 1].ravel()] = True
             factor = w * np.where(boundary, 1.0 - stiff, 1.0)
-            edge_keys = E[:, 0] * np.int64(n) + E[:, 1]  # sorted by construction
         if opts["repulsion"] > 0 and (topo_changed or since >= opts["rebuild_every"]):
             reach = R + 2.0 * step * opts["rebuild_every"]
-            pairs = cKDTree(X).query_pairs(reach, output_type="ndarray").astype(np.int64)
-            if len(pairs):
+            fast, repel = _kernel_pairs(X, reach, 1, E, R, opts["repulsion"], _repulsion_forces)
+            pairs = (
+                fast
+                if fast is not None
+                else cKDTree(X).query_pairs(reach, output_type="ndarray").astype(np.int64)
+            )
+            if fast is None and len(pairs):
+                edge_keys = E[:, 0] * np.int64(n) + E[:, 1]  # sorted by construction
                 if bool((pairs[:, 0] > pairs[:, 1]).any()):  # scipy gives i < j already
                     pairs = np.sort(pairs, axis=1)
                 free = ~_linked(pairs, edge_keys, n)  # 1-D gathers: row gathers are slow
                 pairs = np.stack([pairs[:, 0][free], pairs[:, 1][free]], axis=1)
             since = 0
         since += 1
-        rest = _grow_rest(rest, g, 0.5 * (w[E[:, 0]] + w[E[:, 1]]), 1.25 * s)
+        rest = _grow_rest_edges(rest, g, w, E, 1.25 * s)
         force = _spring_forces(X, E, rest, opts["attraction"])
-        force += _repulsion_forces(X, pairs, R, opts["repulsion"])
+        force += repel if repel is not None else _repulsion_forces(X, pairs, R, opts["repulsion"])
+        repel = None
         if smooth > 0:
             force += _smoothing_forces(X, E, smooth)
         if field is not None:
             force += (opts["noise"] * L) * field(X)
         if dvec is not None and opts["direction_strength"] != 0:
             force += (opts["direction_strength"] * L) * dvec
-        vel = opts["damping"] * vel + opts["time_step"] * factor[:, None] * force
-        vel = _clamp(vel, step)
+        vel = _step(vel, force, factor, opts["damping"], opts["time_step"], step)
         vel, frozen = _limit_short(X, vel, E, lo)
         stats["limiter_freezes"] += frozen
         X = X + vel
@@ -473,7 +630,7 @@ def grow_surface(
             split_faces = []  # face indices stay valid: splits rewrite in place and append
             for _ in range(_MAX_SPLIT_ROUNDS):
                 room = opts["max_vertices"] - len(X)
-                res = _split_surface(X, F, E, FE, rest, [vel, w, factor], s, lo, room)
+                res = _split_surface(X, F, E, FE, rest, [vel, w, factor], s, lo, room, count)
                 if res is None:
                     break
                 X, F, E, FE, count, rest, (vel, w, factor), k, short, changed = res
