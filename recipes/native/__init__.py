@@ -89,10 +89,11 @@ def sources() -> list[Path]:
 
 
 def up_to_date() -> bool:
+    """Whether the library is newer than every source and header."""
     if not LIBRARY.exists():
         return False
     built = LIBRARY.stat().st_mtime
-    return all(p.stat().st_mtime <= built for p in sources())
+    return all(p.stat().st_mtime <= built for p in [*sources(), *SRC.glob("*.h")])
 
 
 def build(compiler: str | None = None, force: bool = False) -> Path | None:

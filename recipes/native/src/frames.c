@@ -30,6 +30,8 @@
 #include <stdint.h>
 #include <stdlib.h>
 
+#include "vec3.h"
+
 #define EPS 1e-12
 
 /* -- Threads: [0, count) in chunks, claimed by whichever thread is free --------------------
@@ -108,20 +110,8 @@ static void parallel_for(range_fn fn, void *ctx, int64_t count, int64_t threads,
 
 static double norm3(const double *v) { return sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]); }
 
-/* The dot products of frames.py are np.einsum("ij,ij->i"), whose SIMD loop (two lanes) sums
- * (x0 y0 + x2 y2) + x1 y1; the norms are np.linalg.norm, summed in order. */
-static double dot3(const double *a, const double *b) {
-    return (a[0] * b[0] + a[2] * b[2]) + a[1] * b[1];
-}
-
-static void cross3(const double *a, const double *b, double *out) {
-    double c0 = a[1] * b[2] - a[2] * b[1];
-    double c1 = a[2] * b[0] - a[0] * b[2];
-    double c2 = a[0] * b[1] - a[1] * b[0];
-    out[0] = c0;
-    out[1] = c1;
-    out[2] = c2;
-}
+/* The dot products of frames.py are np.einsum("ij,ij->i") (dot3, vec3.h); the norms are
+ * np.linalg.norm, summed in order. */
 
 /* _normalize: v / max(|v|, EPS), in place. */
 static void normalize3(double *v) {

@@ -38,6 +38,8 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "vec3.h"
+
 #define BP_NO_MEMORY (-2)
 
 static inline double np_maximum(double a, double b) {
@@ -1452,24 +1454,8 @@ int64_t bp_growth_split_apply(const double *X, int64_t n, const int64_t *F, int6
 
 /* ============================================================ flips =================== */
 
-static inline void sub3(const double *x, const double *y, double *o) {
-    o[0] = x[0] - y[0];
-    o[1] = x[1] - y[1];
-    o[2] = x[2] - y[2];
-}
-
-static inline double dot3(const double *x, const double *y) {
-    return (x[0] * y[0] + x[2] * y[2]) + x[1] * y[1];
-}
-
 static inline double norm3(const double *x) {
     return sqrt(x[0] * x[0] + x[1] * x[1] + x[2] * x[2]);
-}
-
-static inline void cross3(const double *x, const double *y, double *o) {
-    o[0] = x[1] * y[2] - x[2] * y[1];
-    o[1] = x[2] * y[0] - x[0] * y[2];
-    o[2] = x[0] * y[1] - x[1] * y[0];
 }
 
 /* clipped cosine of the angle at `at` between x and y (_flip_surface's angle, before arccos) */

@@ -27,25 +27,11 @@
 #include <math.h>
 #include <stdint.h>
 
+#include "vec3.h"
+
 #define EPS 1e-12
 
-/* np.einsum("ij,ij->i", a, b) for one row: two lanes from +0.0, (0 + a0 b0 + a2 b2) and
- * (0 + a1 b1), then added. The +0.0 start only shows in the sign of a zero (all products
- * -0 sum to +0, which atan2 tells apart): written here as the plain sum plus 0.0 (not folded
- * away without -fno-signed-zeros). */
-static double dot3(const double *a, const double *b) {
-    return ((a[0] * b[0] + a[2] * b[2]) + a[1] * b[1]) + 0.0;
-}
-
-/* np.cross for one row. */
-static void cross3(const double *a, const double *b, double *out) {
-    double c0 = a[1] * b[2] - a[2] * b[1];
-    double c1 = a[2] * b[0] - a[0] * b[2];
-    double c2 = a[0] * b[1] - a[1] * b[0];
-    out[0] = c0;
-    out[1] = c1;
-    out[2] = c2;
-}
+/* dot3, cross3: np.einsum("ij,ij->i") and np.cross for one row (vec3.h). */
 
 /* np.maximum(n, EPS) for a norm n >= 0 or NaN. */
 static double floor_eps(double n) { return (n > EPS || n != n) ? n : EPS; }
