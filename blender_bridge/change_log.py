@@ -37,6 +37,7 @@ from pathlib import Path
 from typing import Any
 
 from . import protocol
+from .journal import fsync_dir
 
 log = logging.getLogger(__name__)
 
@@ -103,14 +104,7 @@ def read(path: Path) -> Iterator[Entry]:
             if len(body) < size or zlib.crc32(body) != crc:
                 log.warning("change log %s ends in a cut or damaged record: ignored", path)
                 return
-            head_len, payload_len = protocol.check_prefix(
-                body[: protocol.PREFIX.size], max_payload=MAX_RECORD
-            )
-            start = protocol.PREFIX.size
-            frame = protocol.decode(
-                body[start : start + head_len],
-                body[start + head_len : start + head_len + payload_len],
-            )
+            frame = protocol.decode_frame(body, max_payload=MAX_RECORD)
             h = frame.header
             if NEXT in h:
                 yield Entry(None, {}, {}, next=str(h[NEXT]))
@@ -141,32 +135,29 @@ class ChangeLog:
                 raise OSError(f"{self.path} is not a regular file")
             self._fd = fd
             if created:  # the new name must be durable too, not only the bytes
-                dfd = os.open(self.path.parent, os.O_RDONLY | os.O_DIRECTORY)
-                try:
-                    os.fsync(dfd)
-                finally:
-                    os.close(dfd)
+                fsync_dir(self.path.parent)
         return self._fd
 
-    def append(self, records: list[bytes], seconds: float = 0.0) -> None:
-        """Write records and flush them to disk; OSError (a full disk) leaves the caller to
-        take a checkpoint instead."""
+    def _write(self, data: bytes) -> None:
         fd = self._open()
-        data = b"".join(records)
         view = memoryview(data)
         while view:
             n = os.write(fd, view)
             view = view[n:]
         os.fsync(fd)
         self.bytes += len(data)
-        self.changes += sum(1 for _ in records)
+
+    def append(self, records: list[bytes], seconds: float = 0.0) -> None:
+        """Write change records and flush them to disk; OSError (a full disk) leaves the
+        caller to take a checkpoint instead."""
+        self._write(b"".join(records))
+        self.changes += len(records)
         self.seconds += seconds
 
     def close(self, next_token: str | None = None) -> None:
         """Close the log; with next_token, first end it with the record naming the next log."""
         if next_token is not None and (self._fd is not None or self.path.exists()):
-            self.append([next_record(next_token)])
-            self.changes -= 1
+            self._write(next_record(next_token))
         if self._fd is not None:
             os.close(self._fd)
             self._fd = None

@@ -90,7 +90,8 @@ def looks_complete(path: Path) -> bool:
         return False
 
 
-def _fsync_dir(folder: Path) -> None:
+def fsync_dir(folder: Path) -> None:
+    """Make a folder's entries (a new or renamed file) durable."""
     fd = os.open(folder, os.O_RDONLY | os.O_DIRECTORY)
     try:
         os.fsync(fd)
@@ -141,7 +142,7 @@ def save(path: Path, token: str | None = None, before_rename: Any = None) -> Non
             if older.exists():
                 os.replace(older, generation_path(path, gen))
         os.replace(tmp, path)
-        _fsync_dir(folder)
+        fsync_dir(folder)
     finally:
         tmp.unlink(missing_ok=True)
 

@@ -157,10 +157,11 @@ def _as_stored(obj: bpy.types.Object) -> bool:
 
 def read_mesh(obj: bpy.types.Object, world: bool = True, evaluated: bool = True) -> MeshArrays:
     """The object's mesh as arrays (with modifiers applied when evaluated), world space."""
-    if not evaluated or _as_stored(obj):
+    stored = _as_stored(obj)
+    if not evaluated or stored:
         arrays = mesh_arrays(obj.data)
         # matrix_basis is loc/rot/scale as set now; matrix_world waits for an evaluation.
-        matrix = obj.matrix_basis if _as_stored(obj) else obj.matrix_world
+        matrix = obj.matrix_basis if stored else obj.matrix_world
     else:
         eval_obj = obj.evaluated_get(bpy.context.evaluated_depsgraph_get())
         me = eval_obj.to_mesh()

@@ -170,6 +170,17 @@ def check_prefix(
     return head_len, payload_len
 
 
+def decode_frame(buf: bytes, max_payload: int = MAX_PAYLOAD_BYTES) -> Frame:
+    """One whole frame held in memory (prefix, header, payload), checked as recv checks it."""
+    head_len, payload_len = check_prefix(buf[: PREFIX.size], max_payload)
+    start = PREFIX.size
+    if len(buf) < start + head_len + payload_len:
+        raise ProtocolError("the frame is shorter than its prefix says")
+    return decode(
+        buf[start : start + head_len], buf[start + head_len : start + head_len + payload_len]
+    )
+
+
 def _recv_rest(sock: socket.socket, prefix: bytes, max_payload: int) -> Frame:
     head_len, payload_len = check_prefix(prefix, max_payload)
     head = bytes(_recv_exact(sock, head_len))
