@@ -11,6 +11,11 @@ Surface: the jittered 100 x 100 grid of bench_growth.py (10,000 vertices), full 
 noise 0.1; per-iteration time is total / iterations, the last 10 iterations are timed on
 their own from the state after the first ones, and 5 more from the end state (54k vertices).
 Curve: 400 iterations from a jittered 120-point circle.
+
+Per iteration at the goal's size: each iteration's own time (from one progress callback to the
+next: no setup or final statistics), median within each band of vertex counts, best of the
+runs; the kernels as they run (the pair walk on the CPUs' threads, the noise on a worker
+thread beside it), then on one core (walk on one thread, noise inline), then the numpy path.
 """
 
 from __future__ import annotations
@@ -57,6 +62,41 @@ def best(fn: Callable[[], Any], repeat: int) -> tuple[float, Any]:
         out = fn()
         t_best = min(t_best, time.perf_counter() - t0)
     return t_best, out
+
+
+BANDS = ((40_000, 45_000), (45_000, 50_000), (50_000, 56_000))
+
+
+def per_iteration(V: np.ndarray, F: np.ndarray, it: int, repeat: int) -> list[float]:
+    """Median ms of the iterations that start within each of BANDS, best of `repeat` runs."""
+    best_ = [np.inf] * len(BANDS)
+    for _ in range(repeat):
+        stamps = [(time.perf_counter(), len(V))]
+
+        def progress(i: int, total: int, nv: int, stamps: list = stamps) -> bool:
+            stamps.append((time.perf_counter(), nv))
+            return True
+
+        surface_now.grow_surface(V, F, iterations=it, noise=0.1, progress=progress)
+        t = np.array([a for a, _ in stamps])
+        nv = np.array([b for _, b in stamps])
+        dt = np.diff(t) * 1e3
+        for b, (lo, hi) in enumerate(BANDS):
+            sel = (nv[:-1] >= lo) & (nv[:-1] < hi)
+            if sel.any():
+                best_[b] = min(best_[b], float(np.median(dt[sel])))
+    return best_
+
+
+NOISE_ASIDE = forces_now._NOISE_ASIDE
+
+
+def one_core(on: bool) -> None:
+    """The pair walk on one thread and the noise inline (on), or as they run (off)."""
+    config = native.function("bp_growth_walk_config", native.I64, native.I64, native.I64)
+    assert config is not None, "build the kernels: python -m recipes.native"
+    config(1 if on else -1, -1)
+    forces_now._NOISE_ASIDE = 10**12 if on else NOISE_ASIDE
 
 
 def kernels(on: bool) -> None:
@@ -121,6 +161,18 @@ def main() -> None:
     print(f"surface, 5 iterations from {len(X):,} to {rows[0][2].stats['vertices']:,} "
           f"vertices: baseline {ta:.0f} ms/it, numpy {tb:.0f} ms/it, kernel {tc:.0f} ms/it; "
           f"kernel {tb / tc:.2f}x numpy, {ta / tc:.2f}x baseline")  # fmt: skip
+    rows_it = []
+    for label in ("kernels", "one core", "numpy"):
+        kernels(label != "numpy")
+        one_core(label == "one core")
+        rows_it.append(per_iteration(V, F, it, args.repeat))
+        one_core(False)
+        kernels(True)
+    for b, (lo, hi) in enumerate(BANDS):
+        k, c, p = (r[b] for r in rows_it)
+        print(f"surface, per iteration from {lo:,} to {hi:,} vertices: kernels {k:.0f} ms, "
+              f"on one core {c:.0f} ms, numpy {p:.0f} ms; kernels {p / k:.2f}x numpy, "
+              f"threads {c / k:.2f}x one core")  # fmt: skip
     theta = np.linspace(0, 2 * np.pi, 120, endpoint=False)
     rng = np.random.default_rng(0)
     P = np.c_[np.cos(theta), np.sin(theta)] * (1 + 0.01 * rng.standard_normal((120, 1)))

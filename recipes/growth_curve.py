@@ -187,13 +187,18 @@ def grow_curve(
     topo_changed = True
     pairs = np.zeros((0, 2), np.int64)
     repel = None  # the repulsion, when the pair kernel summed it with the pairs
+    # the pairs are kept only where a later iteration uses them (else only their repulsion)
+    keep = opts["rebuild_every"] > 1
     for it in range(1, n_it + 1):
         n = len(X)
+        noise_at = None if field is None else field.soon(X)  # beside the pair search
         idx = np.arange(n)
         E = np.stack([idx, np.roll(idx, -1)], axis=1)
         if opts["repulsion"] > 0 and (topo_changed or since >= opts["rebuild_every"]):
             reach = R + 2.0 * step * opts["rebuild_every"]
-            fast, repel = _kernel_pairs(X, reach, 2, None, R, opts["repulsion"], _repulsion_forces)
+            fast, repel = _kernel_pairs(
+                X, reach, 2, None, R, opts["repulsion"], _repulsion_forces, keep
+            )
             pairs = (
                 fast
                 if fast is not None
@@ -209,8 +214,8 @@ def grow_curve(
         force = _spring_forces(X, E, rest, opts["attraction"])
         force += repel if repel is not None else _repulsion_forces(X, pairs, R, opts["repulsion"])
         repel = None
-        if field is not None:
-            force += (opts["noise"] * L) * field(X)
+        if noise_at is not None:
+            force += (opts["noise"] * L) * noise_at()
         if dvec is not None and opts["direction_strength"] != 0:
             force += (opts["direction_strength"] * L) * dvec
         vel = opts["damping"] * vel + opts["time_step"] * w[:, None] * force

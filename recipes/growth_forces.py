@@ -13,13 +13,15 @@ either way (tests/core/test_native_growth.py). The numpy code below is the fallb
 
 from __future__ import annotations
 
+import os
 from collections.abc import Callable
+from concurrent.futures import ThreadPoolExecutor
 from typing import Any
 
 import numpy as np
 from scipy.spatial import cKDTree
 
-from . import checks, native
+from . import blas_threads, checks, native
 from .errors import InvalidInput
 from .sets import unique
 
@@ -43,7 +45,30 @@ class _Noise:
         self.amp = rng.normal(size=(_NOISE_WAVES, 3)) * np.sqrt(2.0 / _NOISE_WAVES)
 
     def __call__(self, x: np.ndarray) -> np.ndarray:
-        return np.sin(x @ self.k + self.phase) @ self.amp
+        with blas_threads.one_thread():  # no OpenBLAS thread left spinning (its docstring)
+            return np.sin(x @ self.k + self.phase) @ self.amp
+
+    def soon(self, x: np.ndarray) -> Callable[[], np.ndarray]:
+        """self(x), begun now; the returned call gives it. From _NOISE_ASIDE points on (and
+        with a second core) it runs on a worker thread: np.sin (the cost: 12 libm sines per
+        point) releases the GIL, as do the pair kernel's walk and the forces after it, so
+        the noise takes a core of its own. The same function on the same array: the same
+        bits either way. x must not change until the call."""
+        if len(x) < _NOISE_ASIDE or (os.cpu_count() or 1) < 2:
+            out = self(x)
+            return lambda: out
+        return _worker().submit(self, x).result
+
+
+_NOISE_ASIDE = 20_000
+_pool: list[ThreadPoolExecutor] = []
+
+
+def _worker() -> ThreadPoolExecutor:
+    """The one worker thread growth hands work to (made on first use, kept)."""
+    if not _pool:
+        _pool.append(ThreadPoolExecutor(1, thread_name_prefix="bp-growth"))
+    return _pool[0]
 
 
 def _params(
@@ -191,6 +216,11 @@ def _check(status: int) -> int:
 # nth_element and partition). Each is checked once per process against scipy on a few point
 # sets (the walk: pairs array for array; the build: indices and node buffer) and used only
 # where it agrees; a scipy or C++ library that differs keeps scipy's tree or query_pairs.
+# From 20,000 points the walk runs on the CPUs' threads (up to 4): node pairs are handed out
+# as tasks and their pairs and forces emitted afterwards in the walk's order, so the output
+# and every force's sum are the one-thread walk's (bp_growth_walk_config sets the threads).
+# Where only the forces are wanted (keep=False: the loop searches again next iteration), the
+# pairs are not written out at all.
 
 #: per process: whether the walk / the build agreed with scipy on the check sets (None: not
 #: checked yet)
@@ -202,9 +232,16 @@ _pairs_per_point = [12.0]
 _NODE_FIELDS = [0, 1, 2, 3, 4, 7, 8]  # ckdtreenode's words but the two pointers
 
 
-def _run_pairs(call: Callable[[np.ndarray, int], int], n: int) -> np.ndarray | None:
+def _run_pairs(
+    call: Callable[[np.ndarray, int], int], n: int, keep: bool = True
+) -> np.ndarray | None:
     """Run a pair kernel into an output buffer sized from the last search, again with room
-    when it did not fit; None when the kernel declines."""
+    when it did not fit; None when the kernel declines. keep False: the caller needs only
+    what the walk summed (the repulsion), not the pairs: nothing is written (no buffer of
+    ~16 bytes per pair to fault in), and an empty (0, 2) array stands for them."""
+    if not keep:
+        none = np.empty((0, 2), np.int64)
+        return none if _check(call(none, 0)) >= 0 else None
     cap = int(n * _pairs_per_point[0] * 1.25) + 1024
     while True:
         out = np.empty((cap, 2), np.int64)
@@ -223,10 +260,12 @@ def _tree_pairs(
     mode: int,
     E: np.ndarray | None,
     rep: tuple[float, float, np.ndarray] | None = None,
+    keep: bool = True,
 ) -> np.ndarray | None:
     """bp_growth_pairs on a built tree: query_pairs(r, output_type="ndarray") as int64, less
     mesh edges (mode 1, E sorted) or curve neighbours (mode 2); None without the kernel.
-    rep (R, k, out (n, 3)): also _repulsion_forces(tree.data, pairs, R, k) into out."""
+    rep (R, k, out (n, 3)): also _repulsion_forces(tree.data, pairs, R, k) into out; keep
+    False: only that (:func:`_run_pairs`)."""
     P, I64, F64 = native.P, native.I64, native.F64
     fn = _kernel("bp_growth_pairs", P, I64, P, I64, I64, P, P, P, F64, I64, P, I64, P, I64, F64,
                  F64, P)  # fmt: skip
@@ -246,6 +285,7 @@ def _tree_pairs(
             len(edges), out.ctypes.data, cap, *_rep_args(rep, data),
         ),
         n,
+        keep,
     )  # fmt: skip
 
 
@@ -264,6 +304,7 @@ def _built_pairs(
     mode: int,
     E: np.ndarray | None,
     rep: tuple[float, float, np.ndarray] | None = None,
+    keep: bool = True,
 ) -> np.ndarray | None:
     """bp_growth_pairs_built: _tree_pairs(cKDTree(X), ...) with the kernel's own tree build;
     None without the kernel or for points it does not take (not (n, 3), not finite)."""
@@ -279,6 +320,7 @@ def _built_pairs(
             out.ctypes.data, cap, *_rep_args(rep, data),
         ),
         len(data),
+        keep,
     )  # fmt: skip
 
 
@@ -357,20 +399,27 @@ def _native_pairs(X: np.ndarray, r: float, mode: int, E: np.ndarray | None) -> n
 
 
 def _native_pairs_repulsion(
-    X: np.ndarray, r: float, mode: int, E: np.ndarray | None, R: float, k: float
+    X: np.ndarray,
+    r: float,
+    mode: int,
+    E: np.ndarray | None,
+    R: float,
+    k: float,
+    keep: bool = True,
 ) -> tuple[np.ndarray, np.ndarray] | None:
     """(_native_pairs(X, r, mode, E), _repulsion_forces(X, those pairs, R, k)) in one walk:
-    the forces summed as the pairs come out, in their order; None: numpy path."""
+    the forces summed as the pairs come out, in their order; None: numpy path. keep False:
+    the pairs are not written out (an empty array in their place)."""
     if not _pairs_native_ok() or X.dtype != np.float64 or X.ndim != 2 or X.shape[1] != 3:
         return None
     Xc = _f64(X)
     out = np.empty_like(Xc)
-    got = _built_pairs(Xc, r, mode, E, (R, k, out)) if _build_ok else None
+    got = _built_pairs(Xc, r, mode, E, (R, k, out), keep) if _build_ok else None
     if got is None:
         tree = cKDTree(Xc)
         if not np.shares_memory(tree.data, Xc):
             return None
-        got = _tree_pairs(tree, r, mode, E, (R, k, out))
+        got = _tree_pairs(tree, r, mode, E, (R, k, out), keep)
     return None if got is None else (got, out)
 
 
@@ -382,12 +431,15 @@ def _kernel_pairs(
     R: float,
     k: float,
     repulsion: Callable[..., np.ndarray],
+    keep: bool = True,
 ) -> tuple[np.ndarray | None, np.ndarray | None]:
     """(pairs, their repulsion) by the pair kernel for a growth loop, or (None, None): numpy
     path. repulsion: the loop's _repulsion_forces; where a test replaced it, the pairs only
-    (repulsion None: the loop calls its own)."""
+    (repulsion None: the loop calls its own). keep False: the loop uses the pairs only
+    through this repulsion (it searches again next iteration), so where the kernel sums it
+    the pairs are not written out and come back empty."""
     if repulsion is _repulsion_forces:
-        found = _native_pairs_repulsion(X, reach, mode, E, R, k)
+        found = _native_pairs_repulsion(X, reach, mode, E, R, k, keep)
         if found is not None:
             return found
     return _native_pairs(X, reach, mode, E), None

@@ -588,15 +588,20 @@ def grow_surface(
     repel = None  # the repulsion, when the pair kernel summed it with the pairs
     since = opts["rebuild_every"]
     topo_changed = True
+    # the pairs are kept only where a later iteration uses them (else only their repulsion)
+    keep = opts["rebuild_every"] > 1
     for it in range(1, n_it + 1):
         n = len(X)
+        noise_at = None if field is None else field.soon(X)  # beside the pair search
         if topo_changed:
             boundary = np.zeros(n, bool)
             boundary[E[count == 1].ravel()] = True
             factor = w * np.where(boundary, 1.0 - stiff, 1.0)
         if opts["repulsion"] > 0 and (topo_changed or since >= opts["rebuild_every"]):
             reach = R + 2.0 * step * opts["rebuild_every"]
-            fast, repel = _kernel_pairs(X, reach, 1, E, R, opts["repulsion"], _repulsion_forces)
+            fast, repel = _kernel_pairs(
+                X, reach, 1, E, R, opts["repulsion"], _repulsion_forces, keep
+            )
             pairs = (
                 fast
                 if fast is not None
@@ -616,8 +621,8 @@ def grow_surface(
         repel = None
         if smooth > 0:
             force += _smoothing_forces(X, E, smooth)
-        if field is not None:
-            force += (opts["noise"] * L) * field(X)
+        if noise_at is not None:
+            force += (opts["noise"] * L) * noise_at()
         if dvec is not None and opts["direction_strength"] != 0:
             force += (opts["direction_strength"] * L) * dvec
         vel = _step(vel, force, factor, opts["damping"], opts["time_step"], step)

@@ -8,7 +8,9 @@ ABI, one library serves Python 3.11 (Blender 5.0) and 3.13 (Blender 5.2) alike.
 
 - `python -m recipes.native` builds it (scripts/setup.sh runs it; needs a C compiler, `cc`).
   Flags: -O2, -ffp-contract=off and no -ffast-math, so each float operation is the IEEE one
-  written, in the order written: a kernel that mirrors a Python float loop gives its bits.
+  written, in the order written: a kernel that mirrors a Python float loop gives its bits;
+  -pthread for the kernels that split work over threads (growth's pair walk: the same
+  output in the same order on any number of threads).
 - `lib()` is the loaded library, or None where it was not built or `BP_NATIVE=0`: each caller
   then takes its numpy path. Tests run both (`tests/core/test_native.py`).
 
@@ -32,7 +34,7 @@ import numpy as np
 HERE = Path(__file__).resolve().parent
 SRC = HERE / "src"
 LIBRARY = HERE / ("bp_kernels.dll" if sys.platform == "win32" else "libbp_kernels.so")
-FLAGS = ["-O2", "-std=c99", "-fPIC", "-shared", "-ffp-contract=off", "-fno-fast-math"]
+FLAGS = ["-O2", "-std=c99", "-fPIC", "-shared", "-pthread", "-ffp-contract=off", "-fno-fast-math"]
 
 _lib: ctypes.CDLL | None = None
 _tried = False

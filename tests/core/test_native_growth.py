@@ -403,3 +403,73 @@ def test_bp_native_0_in_a_fresh_process_gives_the_same_run() -> None:
                          cwd=ROOT, check=True)  # fmt: skip
     V, F = _grid(14)
     assert out.stdout.strip() == _digest(gs.grow_surface(V, F, iterations=15, noise=0.2))
+
+
+def _walk_config(threads: int, min_points: int) -> None:
+    """bp_growth_walk_config: the walk on `threads` threads from `min_points` points on (-1:
+    the defaults)."""
+    config = native.function("bp_growth_walk_config", native.I64, native.I64, native.I64)
+    assert config is not None
+    config(threads, min_points)
+
+
+@pytest.mark.parametrize("threads", [2, 3, 4])
+def test_the_walk_on_threads_gives_the_pairs_and_forces_of_the_walk_alone(threads: int) -> None:
+    X, F, L = _grown()
+    E, _, _ = edge_topology(F, len(X))
+    cases = [(pts, r, 0, None) for pts, r in _point_sets()]
+    cases += [(X, 1.7 * L, 1, E), (X, 1.7 * L, 2, None), (X, 4.0 * L, 1, E)]
+    try:
+        for pts, r, mode, edges in cases:
+            got = []
+            for t in (1, threads):
+                _walk_config(t, 0)
+                pairs = gf._built_pairs(pts, r, mode, edges)
+                scipy_tree = gf._tree_pairs(cKDTree(pts), r, mode, edges)
+                both_ = gf._native_pairs_repulsion(pts, r, mode, edges, 0.9 * r, 0.5)
+                alone = gf._native_pairs_repulsion(pts, r, mode, edges, 0.9 * r, 0.5, False)
+                assert pairs is not None and scipy_tree is not None
+                assert both_ is not None and alone is not None
+                _same_array(scipy_tree, pairs)
+                _same_array(both_[0], pairs)
+                assert alone[0].shape == (0, 2)  # not kept: the forces alone
+                _same_array(alone[1], both_[1])
+                got.append((pairs, both_[1]))
+            _same_array(got[1][0], got[0][0])
+            _same_array(got[1][1], got[0][1])
+            with numpy_path():
+                _same_array(got[1][1], gf._repulsion_forces(pts, got[0][0], 0.9 * r, 0.5))
+    finally:
+        _walk_config(-1, -1)
+
+
+def test_growth_with_the_walk_on_threads_is_bit_identical() -> None:
+    V, F = _grid(40, seed=2, z=0.3)
+    try:
+        _walk_config(1, 0)
+        alone = gs.grow_surface(V, F, iterations=8, noise=0.2, seed=2)
+        _walk_config(2, 0)
+        threaded = gs.grow_surface(V, F, iterations=8, noise=0.2, seed=2)
+    finally:
+        _walk_config(-1, -1)
+    assert threaded.stats["splits"] > 0
+    _same_array(threaded.mesh.vertices, alone.mesh.vertices)
+    _same_array(threaded.mesh.corner_verts, alone.mesh.corner_verts)
+    _stats_equal(threaded.stats, alone.stats)
+
+
+def test_the_noise_on_the_worker_thread_is_the_noise_inline(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    V, F = _grid(30, seed=4, z=0.3)
+    P = _circle(80, seed=4)
+    runs = []
+    for aside in (10**9, 0):  # inline, then on the worker for every size
+        monkeypatch.setattr(gf, "_NOISE_ASIDE", aside)
+        runs.append((gs.grow_surface(V, F, iterations=6, noise=0.3, seed=4),
+                     gc.grow_curve(P, iterations=40, noise=0.3, seed=4)))  # fmt: skip
+    (s0, c0), (s1, c1) = runs
+    _same_array(s1.mesh.vertices, s0.mesh.vertices)
+    _stats_equal(s1.stats, s0.stats)
+    _same_array(c1.points, c0.points)
+    _stats_equal(c1.stats, c0.stats)

@@ -33,10 +33,16 @@
  * construction. Sizes the caller cannot know beforehand come back as counts; kernels that
  * allocate return BP_NO_MEMORY (-2) when malloc fails and the caller raises.
  */
+#define _DEFAULT_SOURCE /* sysconf, madvise */
 #include <math.h>
 #include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
+#if !defined(_WIN32)
+#include <pthread.h>
+#include <sys/mman.h>
+#include <unistd.h>
+#endif
 
 #include "vec3.h"
 
@@ -105,7 +111,51 @@ typedef struct {
     /* repulsion summed on the way out (growth_forces._repulsion_forces on the same pairs, in
      * their order), or rep == NULL */
     double *rep, *neg, R, k;
+    /* the parallel walk (walk_parallel): collect != 0 records node pairs as tasks instead of
+     * walking them; recording (a task running) records each pair in recs instead */
+    int collect, recording;
+    int64_t task_points;
+    struct Task *tasks;
+    int64_t ntasks, tasks_cap;
+    struct Rec *recs;
+    int64_t nrecs, recs_cap;
 } Walk;
+
+/* A pair as a task found it: tree positions (lo's, hi's), whether within R, its force. */
+typedef struct Rec {
+    int32_t plo, phi;
+    int32_t near, pad_;
+    double f[3];
+} Rec;
+
+/* A node pair the walk reached, with the rectangle tracker's state there: walked alone, it
+ * emits what the whole walk emits at that point (the stack only undoes pushes). Its pairs
+ * land in thread `thread`'s records [start, end). */
+typedef struct Task {
+    int64_t a, b;
+    double mins[2][MAXM], maxes[2][MAXM], min_distance, max_distance;
+    int64_t thread, start, end;
+} Task;
+
+/* a buffer grown to hold at least `need` items of `size` bytes (doubling); large ones asked
+ * for in transparent huge pages (a 4 KiB page fault costs ~4 us here); 0 when out of memory */
+static int grow(void **buf, int64_t *cap, int64_t need, size_t size) {
+    if (need <= *cap) return 1;
+    int64_t c = *cap > 0 ? *cap : 1024;
+    while (c < need) c *= 2;
+    void *q = realloc(*buf, (size_t)c * size);
+    if (q == NULL) return 0;
+#if defined(__linux__) && defined(MADV_HUGEPAGE)
+    size_t bytes = (size_t)c * size, page = 4096;
+    if (bytes >= ((size_t)4 << 20)) {
+        uintptr_t from = ((uintptr_t)q + page - 1) / page * page;
+        madvise((void *)from, ((uintptr_t)q + bytes - from) / page * page, MADV_HUGEPAGE);
+    }
+#endif
+    *buf = q;
+    *cap = c;
+    return 1;
+}
 
 /* fmax (C99: the other operand when one is NaN), inline */
 static inline double fmax_(double a, double b) {
@@ -187,35 +237,64 @@ static void pop(Walk *w) {
 
 /* add_ordered_pair(indices[pi], indices[pj]), then the caller's filter; pi, pj are tree
  * positions (mode 1 looks the edge up among pi's neighbours, in tree positions too) */
-/* a pair that stays, written out; with rep, its repulsion as _repulsion_forces takes it:
- * d = X[hi] - X[lo], the force on hi summed in rep, on lo in neg, in pair order */
-static inline void out_pair(Walk *w, int64_t lo, int64_t hi) {
+/* a pair that stays: written out (where out has room), and with rep its repulsion as
+ * _repulsion_forces takes it: d = X[hi] - X[lo], the force on hi summed in rep, on lo in neg,
+ * in pair order. plo, phi: the tree positions of lo and hi. The positions are read from the
+ * tree-ordered copy and the sums kept in tree order (walk scatters them back): each vertex
+ * takes the same additions in the same order as in X's order, with neighbours close by. In
+ * a task (recording) the pair and its force are recorded; walk_parallel does the rest, in
+ * order. */
+static inline void out_pair(Walk *w, int64_t lo, int64_t hi, int64_t plo, int64_t phi) {
+    double f0 = 0, f1 = 0, f2 = 0;
+    int near = 0;
+    if (w->rep != NULL) {
+        const double *S = w->sorted;
+        const double *a = S + 3 * plo, *b = S + 3 * phi;
+        double d0 = b[0] - a[0], d1 = b[1] - a[1], d2 = b[2] - a[2];
+        double ln = sqrt(d0 * d0 + d1 * d1 + d2 * d2);
+        if (ln < w->R && ln > 1e-300) {
+            double g = w->k * (w->R - ln) / ln;
+            f0 = d0 * g;
+            f1 = d1 * g;
+            f2 = d2 * g;
+            near = 1;
+        }
+    }
+    if (w->recording) {
+        if (w->nrecs == w->recs_cap &&
+            !grow((void **)&w->recs, &w->recs_cap, w->nrecs + 1, sizeof(Rec))) {
+            w->failed = 1;
+            return;
+        }
+        Rec *r = &w->recs[w->nrecs++];
+        r->plo = (int32_t)plo;
+        r->phi = (int32_t)phi;
+        r->near = near;
+        r->f[0] = f0;
+        r->f[1] = f1;
+        r->f[2] = f2;
+        return;
+    }
     if (w->count < w->cap) {
         w->out[2 * w->count] = lo;
         w->out[2 * w->count + 1] = hi;
     }
     w->count++;
-    if (w->rep != NULL) {
-        const double *X = w->data;
-        double d0 = X[3 * hi] - X[3 * lo], d1 = X[3 * hi + 1] - X[3 * lo + 1];
-        double d2 = X[3 * hi + 2] - X[3 * lo + 2];
-        double ln = sqrt(d0 * d0 + d1 * d1 + d2 * d2);
-        if (ln < w->R && ln > 1e-300) {
-            double g = w->k * (w->R - ln) / ln;
-            double f0 = d0 * g, f1 = d1 * g, f2 = d2 * g;
-            w->rep[3 * hi] += f0;
-            w->rep[3 * hi + 1] += f1;
-            w->rep[3 * hi + 2] += f2;
-            w->neg[3 * lo] += f0;
-            w->neg[3 * lo + 1] += f1;
-            w->neg[3 * lo + 2] += f2;
-        }
+    if (near) {
+        double *rh = w->rep + 3 * phi, *nl = w->neg + 3 * plo;
+        rh[0] += f0;
+        rh[1] += f1;
+        rh[2] += f2;
+        nl[0] += f0;
+        nl[1] += f1;
+        nl[2] += f2;
     }
 }
 
 static inline void emit(Walk *w, int64_t pi, int64_t pj) {
     int64_t i = w->indices[pi], j = w->indices[pj];
     int64_t lo = i < j ? i : j, hi = i < j ? j : i;
+    int64_t plo = i < j ? pi : pj, phi = i < j ? pj : pi;
     if (w->mode == 1) {
         const int32_t *nb = w->nbr;
         for (int32_t t = w->rowptr[pi], end = w->rowptr[pi + 1]; t < end; ++t)
@@ -224,7 +303,7 @@ static inline void emit(Walk *w, int64_t pi, int64_t pj) {
         int64_t gap = hi - lo;
         if (gap == 1 || gap == w->n - 1) return;
     }
-    out_pair(w, lo, hi);
+    out_pair(w, lo, hi, plo, phi);
 }
 
 /* pi's hits hit[0..nh) among the tree positions [lo, hi) of one leaf, emitted in order;
@@ -248,7 +327,10 @@ static inline void emit_hits(Walk *w, int64_t pi, const int64_t *hit, int64_t nh
         int64_t pj = hit[t];
         if ((mask >> (pj - lo)) & 1) continue;
         int64_t j = w->indices[pj];
-        out_pair(w, i < j ? i : j, i < j ? j : i);
+        if (i < j)
+            out_pair(w, i, j, pi, pj);
+        else
+            out_pair(w, j, i, pj, pi);
     }
 }
 
@@ -327,10 +409,33 @@ static void traverse_no_checking(Walk *w, int64_t a, int64_t b) {
     }
 }
 
+static void add_task(Walk *w, int64_t a, int64_t b) {
+    if (!grow((void **)&w->tasks, &w->tasks_cap, w->ntasks + 1, sizeof(Task))) {
+        w->failed = 1;
+        return;
+    }
+    Task *t = &w->tasks[w->ntasks++];
+    t->a = a;
+    t->b = b;
+    memcpy(t->mins, w->mins, sizeof(w->mins));
+    memcpy(t->maxes, w->maxes, sizeof(w->maxes));
+    t->min_distance = w->min_distance;
+    t->max_distance = w->max_distance;
+}
+
 static void traverse_checking(Walk *w, int64_t a, int64_t b) {
     if (w->failed) return;
     const KDNode *n1 = &w->nodes[a], *n2 = &w->nodes[b];
     if (w->min_distance > w->upper_bound * w->epsfac) return;
+    /* collecting: the walk goes on only where it would split two inner nodes and check
+     * (nothing emitted), down to nodes of task_points; anything else is a task */
+    if (w->collect && (w->max_distance < w->upper_bound / w->epsfac || n1->split_dim == -1 ||
+                       n2->split_dim == -1 ||
+                       (n1->end_idx - n1->start_idx <= w->task_points &&
+                        n2->end_idx - n2->start_idx <= w->task_points))) {
+        add_task(w, a, b);
+        return;
+    }
     if (w->max_distance < w->upper_bound / w->epsfac) {
         traverse_no_checking(w, a, b);
     } else if (n1->split_dim == -1) {
@@ -453,6 +558,138 @@ static void traverse_checking(Walk *w, int64_t a, int64_t b) {
             pop(w);
         }
     }
+}
+
+/* ------------------------------------------------------------ the walk on threads --- */
+
+/* Threads for the walk: cfg_threads (0: the online CPUs, at most 4), used from
+ * cfg_min_points points on (below, a thread costs more than it saves). */
+#define WALK_MIN_POINTS 20000
+static int64_t cfg_threads = 0, cfg_min_points = WALK_MIN_POINTS;
+
+/* Sets them (the tests walk small sets on threads); -1 restores a default. */
+int64_t bp_growth_walk_config(int64_t threads, int64_t min_points) {
+    cfg_threads = threads < 0 ? 0 : threads;
+    cfg_min_points = min_points < 0 ? WALK_MIN_POINTS : min_points;
+    return 0;
+}
+
+static int64_t walk_threads(int64_t n) {
+#if defined(_WIN32)
+    (void)n;
+    return 1;
+#else
+    if (n < cfg_min_points) return 1;
+    if (cfg_threads > 0) return cfg_threads;
+    long c = sysconf(_SC_NPROCESSORS_ONLN);
+    return c < 1 ? 1 : (c > 4 ? 4 : c);
+#endif
+}
+
+#if !defined(_WIN32)
+typedef struct {
+    Walk w;              /* this thread's walk: its own stack, js and records */
+    int64_t id;
+    int64_t *next;       /* the next task to take (shared) */
+} Worker;
+
+static void *run_tasks(void *arg) {
+    Worker *k = (Worker *)arg;
+    Walk *w = &k->w;
+    for (;;) {
+        int64_t t = __atomic_fetch_add(k->next, 1, __ATOMIC_RELAXED);
+        if (t >= w->ntasks || w->failed) break;
+        Task *tk = &w->tasks[t];
+        memcpy(w->mins, tk->mins, sizeof(w->mins));
+        memcpy(w->maxes, tk->maxes, sizeof(w->maxes));
+        w->min_distance = tk->min_distance;
+        w->max_distance = tk->max_distance;
+        w->stack_size = 0;
+        tk->thread = k->id;
+        tk->start = w->nrecs;
+        traverse_checking(w, tk->a, tk->b);
+        tk->end = w->nrecs;
+    }
+    return NULL;
+}
+#endif
+
+/* traverse_checking(w, 0, 0) on `threads` threads, the same output: the walk first collects
+ * its node pairs down to nodes of ~n / 64 points (tasks, in the order it would reach them,
+ * each with the tracker's state), the threads take tasks as they come free and record the
+ * pairs and forces, and the records are then emitted task by task, in order: the pairs come
+ * out as they would and each force is added where and when it would be. */
+static void walk_parallel(Walk *w, int64_t threads) {
+#if defined(_WIN32)
+    (void)threads;
+    traverse_checking(w, 0, 0);
+#else
+    w->collect = 1;
+    w->task_points = w->n / 64 > 64 ? w->n / 64 : 64;
+    traverse_checking(w, 0, 0);
+    w->collect = 0;
+    if (w->failed || w->ntasks == 0) {
+        free(w->tasks);
+        w->tasks = NULL;
+        return;
+    }
+    Worker *ks = (Worker *)calloc((size_t)threads, sizeof(Worker));
+    pthread_t *tid = (pthread_t *)calloc((size_t)threads, sizeof(pthread_t));
+    int64_t next = 0, started = 0;
+    int failed = ks == NULL || tid == NULL;
+    for (int64_t t = 0; t < threads && !failed; ++t) {
+        Worker *k = &ks[t];
+        k->w = *w;
+        k->w.recording = 1;
+        k->w.recs = NULL;
+        k->w.nrecs = k->w.recs_cap = 0;
+        k->w.stack_max = 64;
+        k->w.stack = (RRItem *)malloc(64 * sizeof(RRItem));
+        k->w.js = (int64_t *)malloc((size_t)(w->largest * 2 + 4) * sizeof(int64_t));
+        k->id = t;
+        k->next = &next;
+        if (k->w.stack == NULL || k->w.js == NULL) failed = 1;
+    }
+    /* thread 0 is this one */
+    for (int64_t t = 1; t < threads && !failed; ++t) {
+        if (pthread_create(&tid[t], NULL, run_tasks, &ks[t]) != 0) break;
+        started = t;
+    }
+    if (!failed) run_tasks(&ks[0]);
+    for (int64_t t = 1; t <= started; ++t) pthread_join(tid[t], NULL);
+    for (int64_t t = 0; t < threads && ks != NULL; ++t) failed |= ks[t].w.failed;
+    if (!failed) {
+        for (int64_t t = 0; t < w->ntasks; ++t) {
+            const Task *tk = &w->tasks[t];
+            const Rec *r = ks[tk->thread].w.recs;
+            for (int64_t i = tk->start; i < tk->end; ++i) {
+                int64_t plo = r[i].plo, phi = r[i].phi;
+                if (w->count < w->cap) {
+                    w->out[2 * w->count] = w->indices[plo];
+                    w->out[2 * w->count + 1] = w->indices[phi];
+                }
+                w->count++;
+                if (r[i].near) {
+                    double *rh = w->rep + 3 * phi, *nl = w->neg + 3 * plo;
+                    for (int c = 0; c < 3; ++c) {
+                        rh[c] += r[i].f[c];
+                        nl[c] += r[i].f[c];
+                    }
+                }
+            }
+        }
+    }
+    for (int64_t t = 0; t < threads && ks != NULL; ++t) {
+        free(ks[t].w.stack);
+        free(ks[t].w.js);
+        free(ks[t].w.recs);
+    }
+    free(ks);
+    free(tid);
+    free(w->tasks);
+    w->tasks = NULL;
+    if (failed) w->failed = 1;
+#endif
 }
 
 /* ============================================================ tree build =========== */
@@ -872,14 +1109,16 @@ static int64_t walk(const KDNode *nodes, int64_t nnodes, const double *data,
         w.rowptr = rowptr;
         w.nbr = nbr;
     }
+    double *sums = NULL; /* the repulsion's two sums (hi's, lo's), in tree order */
     if (rep != NULL && k != 0) {
-        w.neg = (double *)calloc((size_t)n * 3, sizeof(double));
-        if (w.neg == NULL) {
+        sums = (double *)calloc((size_t)n * 6, sizeof(double));
+        if (sums == NULL) {
             free(rowptr);
             free(nbr);
             return BP_NO_MEMORY;
         }
-        w.rep = rep;
+        w.rep = sums;
+        w.neg = sums + 3 * n;
         w.R = R;
         w.k = k;
     }
@@ -944,15 +1183,24 @@ static int64_t walk(const KDNode *nodes, int64_t nnodes, const double *data,
     w.stack_max = 64;
     w.stack = (RRItem *)malloc(64 * sizeof(RRItem));
     if (w.stack == NULL) w.failed = 1;
-    if (!w.failed) traverse_checking(&w, 0, 0);
+    if (!w.failed) {
+        int64_t threads = walk_threads(n);
+        if (threads > 1 && m == 3 && n < INT32_MAX)
+            walk_parallel(&w, threads);
+        else
+            traverse_checking(&w, 0, 0);
+    }
     free(w.stack);
     free(sorted);
     free(box);
     free(js);
-    if (w.rep != NULL) {
+    if (sums != NULL) {
         if (!w.failed)
-            for (int64_t i = 0; i < 3 * n; ++i) rep[i] = rep[i] - w.neg[i];
-        free(w.neg);
+            for (int64_t p = 0; p < n; ++p) {
+                double *to = rep + 3 * indices[p];
+                for (int c = 0; c < 3; ++c) to[c] = sums[3 * p + c] - sums[3 * (n + p) + c];
+            }
+        free(sums);
     }
     free(rowptr);
     free(nbr);
