@@ -163,11 +163,11 @@ def main() -> None:
           f"kernel {tb / tc:.2f}x numpy, {ta / tc:.2f}x baseline")  # fmt: skip
     rows_it = []
     for label in ("kernels", "one core", "numpy"):
+        one_core(label == "one core")  # (the library must be on to set it)
         kernels(label != "numpy")
-        one_core(label == "one core")
         rows_it.append(per_iteration(V, F, it, args.repeat))
-        one_core(False)
         kernels(True)
+        one_core(False)
     for b, (lo, hi) in enumerate(BANDS):
         k, c, p = (r[b] for r in rows_it)
         print(f"surface, per iteration from {lo:,} to {hi:,} vertices: kernels {k:.0f} ms, "
