@@ -99,6 +99,11 @@ def one_core(on: bool) -> None:
     forces_now._NOISE_ASIDE = 10**12 if on else NOISE_ASIDE
 
 
+def results(grown: Any) -> dict[str, Any]:
+    """A growth's stats without internal keys (the baseline's loop leaked "_flipped")."""
+    return {k: v for k, v in grown.stats.items() if not k.startswith("_")}
+
+
 def kernels(on: bool) -> None:
     """Switch the compiled kernels on or off (recipes.native reads BP_NATIVE on every call)."""
     os.environ["BP_NATIVE"] = "1" if on else "0"
@@ -129,7 +134,7 @@ def main() -> None:
             for label, mod in paths]  # fmt: skip
     ref = rows[0][2]
     for _, _, r in rows[1:]:
-        assert np.array_equal(ref.mesh.vertices, r.mesh.vertices) and ref.stats == r.stats
+        assert np.array_equal(ref.mesh.vertices, r.mesh.vertices) and results(ref) == results(r)
         assert np.array_equal(ref.mesh.corner_verts, r.mesh.corner_verts)
     nv = ref.stats["vertices"]
     t0, t1, t2 = (t for _, t, _ in rows)

@@ -4,7 +4,10 @@ forces and motion rules: :mod:`recipes.growth_forces`).
 
 The split and flip rounds run as compiled kernels where the library is built
 (recipes/native/src/growth.c: bp_growth_split_*, bp_growth_flip_*), each the numpy round's
-result to the bit, edge table upkeep included; the numpy code is the fallback.
+result to the bit, edge table upkeep included; the numpy code is the fallback. Where numpy's
+arccos is libm's acos (checked once per process), one call does all of an iteration's rounds
+(growth_topology.c: edges keep their slots through the rounds and the sorted table is made
+once, so a round costs what it changes), with the same answer.
 """
 
 from __future__ import annotations
@@ -132,6 +135,14 @@ def _update_edges(
 _NUMPY = object()  # a native round's answer when it cannot run: take the numpy round
 
 
+def _kernel_takes(X: np.ndarray, extra: list[np.ndarray]) -> bool:
+    """Whether the split kernels take these: float64 points (n, 3) and float64 per-vertex
+    arrays (n, ...)."""
+    if X.dtype != np.float64 or X.shape[1:] != (3,):
+        return False
+    return all(x.dtype == np.float64 and len(x) == len(X) for x in extra)
+
+
 def _split_native(
     X: np.ndarray,
     F: np.ndarray,
@@ -152,9 +163,7 @@ def _split_native(
         "bp_growth_split_apply", P, I64, P, I64, P, I64, P, P, P, P, P, I64, I64, P, P, P,
         F64, F64, P, P, P, P, P, P, P, P,
     )  # fmt: skip
-    if mark is None or apply is None or X.dtype != np.float64 or X.shape[1:] != (3,):
-        return _NUMPY
-    if any(x.dtype != np.float64 or len(x) != len(X) for x in extra):
+    if mark is None or apply is None or not _kernel_takes(X, extra):
         return _NUMPY
     X, F, E, FE, rest = _f64(X), _i64(F), _i64(E), _i64(FE), _f64(rest)
     count = None if count is None else _i64(count)
@@ -198,6 +207,89 @@ def _split_native(
     nfs, short, total = (int(v) for v in res)
     return (X2, F2[: nf + nfs], E2[:total], FE2[: nf + nfs], count2[:total], rest2[:total],
             extra2, k, short, changed[: 2 * nfs])  # fmt: skip
+
+
+#: per process: whether np.arccos gave libm's acos on the check values (None: not checked)
+_acos_ok: list[bool] = []
+
+
+def _topology_ok() -> bool:
+    """Once per process: np.arccos against the kernel's acos (libm) on 200,000 cosines
+    (uniform, near -1, 0 and 1, the ends and signed zeros), bit for bit. The one-call
+    remeshing takes acos for the flip test's arccos, so it runs only where they agree; a
+    numpy with its own SIMD arccos keeps the rounds one by one (numpy's arccos between their
+    kernels)."""
+    if not _acos_ok:
+        P, I64 = native.P, native.I64
+        fn = _kernel("bp_growth_acos", P, I64, P)
+        if fn is None:
+            return False
+        rng = np.random.default_rng(14)
+        tiny = 10.0 ** -rng.uniform(1, 17, 40_000)
+        x = np.concatenate([rng.uniform(-1, 1, 100_000), 1 - tiny, tiny - 1, tiny, -tiny,
+                            [0.0, -0.0, 1.0, -1.0, 0.5, -0.5]])  # fmt: skip
+        got = np.empty_like(x)
+        fn(x.ctypes.data, len(x), got.ctypes.data)
+        _acos_ok.append(bool(np.array_equal(np.arccos(x).view(np.uint64), got.view(np.uint64))))
+    return _acos_ok[0]
+
+
+def _topology_native(
+    X: np.ndarray,
+    F: np.ndarray,
+    E: np.ndarray,
+    FE: np.ndarray,
+    rest: np.ndarray,
+    extra: list[np.ndarray],
+    s: float,
+    lo: float,
+    max_vertices: int,
+) -> Any:
+    """One iteration's remeshing (:func:`_flips` of every edge, up to _MAX_SPLIT_ROUNDS rounds
+    of :func:`_split_surface`, then :func:`_flips` of the split faces) in one
+    bp_growth_topology call, the same answer as those rounds; or _NUMPY (no kernel, acos not
+    numpy's arccos here, or a case it declines). Returns (X, F, E, FE, count, rest, extra,
+    flips, splits, short splits, whether anything flipped, whether the vertex cap stopped the
+    splits)."""
+    P, I64, F64 = native.P, native.I64, native.F64
+    run = native.function("bp_growth_topology", P, P, I64, I64, P, P, P, I64, P, I64, P, P,
+                          F64, F64, I64, I64, P, P)  # fmt: skip
+    take = _kernel("bp_growth_topology_take", P, P, P, P, P, P, P, P)
+    drop = native.function("bp_growth_topology_free", None, P)
+    if run is None or take is None or drop is None or not _kernel_takes(X, extra):
+        return _NUMPY
+    if not _topology_ok():
+        return _NUMPY
+    X, F, E, FE, rest = _f64(X), _i64(F), _i64(E), _i64(FE), _f64(rest)
+    extra = [_f64(x) for x in extra]
+    src = np.array([x.ctypes.data for x in extra], np.uint64)
+    width = np.array([int(np.prod(x.shape[1:])) for x in extra], np.int64)
+    res = np.zeros(8, np.int64)
+    status = np.zeros(1, np.int64)
+    handle = run(
+        X.ctypes.data, len(X), len(extra), src.ctypes.data, width.ctypes.data, F.ctypes.data,
+        len(F), E.ctypes.data, len(E), FE.ctypes.data, rest.ctypes.data, float(s), float(lo),
+        int(max_vertices), _MAX_SPLIT_ROUNDS, res.ctypes.data, status.ctypes.data,
+    )  # fmt: skip
+    if not handle:
+        if status[0] == -4:  # declined (an edge of three faces): the rounds one by one
+            return _NUMPY
+        _check(int(status[0]))
+        return _NUMPY
+    n, nf, ne, flips, splits, short, flipped, capped = (int(v) for v in res)
+    try:
+        X2 = np.empty((n, 3))
+        extra2 = [np.empty((n, *x.shape[1:])) for x in extra]
+        dst = np.array([x.ctypes.data for x in extra2], np.uint64)
+        F2, FE2 = np.empty((nf, 3), np.int64), np.empty((nf, 3), np.int64)
+        E2, count2, rest2 = np.empty((ne, 2), np.int64), np.empty(ne, np.int64), np.empty(ne)
+    except BaseException:
+        drop(handle)
+        raise
+    _check(take(handle, X2.ctypes.data, dst.ctypes.data, F2.ctypes.data, E2.ctypes.data,
+                FE2.ctypes.data, count2.ctypes.data, rest2.ctypes.data))  # fmt: skip
+    return (X2, F2, E2, FE2, count2, rest2, extra2, flips, splits, short, bool(flipped),
+            bool(capped))  # fmt: skip
 
 
 def _split_surface(
@@ -629,7 +721,20 @@ def grow_surface(
         vel, frozen = _limit_short(X, vel, E, lo)
         stats["limiter_freezes"] += frozen
         X = X + vel
+        phase: Any = _NUMPY
         if split:
+            phase = _topology_native(
+                X, F, E, FE, rest, [vel, w, factor], s, lo, opts["max_vertices"]
+            )
+        if phase is not _NUMPY:
+            X, F, E, FE, count, rest, (vel, w, factor), nflip, nsplit, nshort = phase[:10]
+            stats["flips"] += nflip
+            stats["splits"] += nsplit
+            stats["short_splits"] += nshort
+            topo_changed = phase[10] or nsplit > 0
+            if phase[11]:
+                reason = "max_vertices"
+        elif split:
             F, E, FE, count, rest = _flips(X, F, E, FE, count, rest, s, lo, stats)
             topo_changed = stats.pop("_flipped", False)
             split_faces = []  # face indices stay valid: splits rewrite in place and append
@@ -660,7 +765,8 @@ def grow_surface(
                     stats,
                     faces=unique(np.concatenate(split_faces)),
                 )
-                topo_changed = topo_changed or stats.pop("_flipped", False)
+                flipped = stats.pop("_flipped", False)  # (popped either way: not a result)
+                topo_changed = topo_changed or flipped
         done = it
         if reason == "max_vertices":
             break

@@ -93,9 +93,12 @@ def _digest(*arrays: np.ndarray, stats: dict[str, Any]) -> str:
     return h.hexdigest()[:16]
 
 
+# The first two were pinned with a stats key that leaked out of the loop ("_flipped", an
+# internal flag left set when the last iteration's post-split flips flipped); these are the
+# same runs of that older code with the key left out, and the loop no longer leaks it.
 SURFACE_RUNS: list[tuple[dict[str, Any], str]] = [
-    ({"iterations": 25, "noise": 0.1}, "7c17fd592099e097"),
-    ({"iterations": 20, "noise": 0.3, "seed": 3, "smoothing": 0.3}, "730d35be33cf5c3f"),
+    ({"iterations": 25, "noise": 0.1}, "fce63bca7ef64185"),
+    ({"iterations": 20, "noise": 0.3, "seed": 3, "smoothing": 0.3}, "fcf33b9f510ff0b2"),
     ({"iterations": 15, "split": False}, "c75857dac203abd1"),
 ]
 CURVE_RUNS: list[tuple[dict[str, Any], str]] = [

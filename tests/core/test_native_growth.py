@@ -473,3 +473,68 @@ def test_the_noise_on_the_worker_thread_is_the_noise_inline(
     _stats_equal(s1.stats, s0.stats)
     _same_array(c1.points, c0.points)
     _stats_equal(c1.stats, c0.stats)
+
+
+def _remesh_in_rounds(
+    X: np.ndarray, F: np.ndarray, extra: list[np.ndarray], s: float, lo: float, max_vertices: int
+) -> tuple[Any, ...]:
+    """grow_surface's remeshing of one iteration, round by round (the kernels per round)."""
+    E, FE, count = edge_topology(F, len(X))
+    rest = np.linspace(0.8, 1.2, len(E)) * (s / 1.5)
+    stats = {"flips": 0, "splits": 0, "short_splits": 0}
+    F = F.copy()
+    F, E, FE, count, rest = gs._flips(X, F, E, FE, count, rest, s, lo, stats)
+    changed, capped = [], False
+    for _ in range(gs._MAX_SPLIT_ROUNDS):
+        res = gs._split_surface(X, F, E, FE, rest, extra, s, lo, max_vertices - len(X), count)
+        if res is None:
+            break
+        X, F, E, FE, count, rest, extra, k, short, faces = res
+        changed.append(faces)
+        stats["splits"] += k
+        stats["short_splits"] += short
+        if len(X) >= max_vertices:
+            capped = True
+            break
+    if changed:
+        faces = gs.unique(np.concatenate(changed))
+        F, E, FE, count, rest = gs._flips(X, F, E, FE, count, rest, s, lo, stats, faces=faces)
+    return X, F, E, FE, count, rest, extra, stats, capped  # fmt: skip
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2, 3])
+def test_the_remeshing_in_one_call_is_the_rounds_one_by_one(seed: int) -> None:
+    X, F, L = _grown(iterations=6 + 4 * seed, seed=seed)
+    rng = np.random.default_rng(seed)
+    X = X + rng.normal(size=X.shape) * (0.1 + 0.05 * seed) * L  # long edges, bad angles
+    s, lo = 1.5 * L, 0.6 * L
+    extra = [rng.normal(size=X.shape), rng.random(len(X)), rng.random(len(X))]
+    assert gs._topology_ok()
+    for cap in (10**6, len(X) + 5, len(X) + 40, len(X)):  # the cap inside a round, and none
+        want = _remesh_in_rounds(X, F, extra, s, lo, cap)
+        E, FE, _ = edge_topology(F, len(X))
+        rest = np.linspace(0.8, 1.2, len(E)) * (s / 1.5)
+        got = gs._topology_native(X, F.copy(), E, FE, rest, extra, s, lo, cap)
+        assert got is not gs._NUMPY
+        for a, b in zip(got[:6], want[:6], strict=True):
+            _same_array(a, b)
+        for a, b in zip(got[6], want[6], strict=True):
+            _same_array(a, b)
+        stats = want[7]
+        assert got[7:10] == (stats["flips"], stats["splits"], stats["short_splits"])
+        assert got[11] == want[8]
+        if cap == 10**6:
+            assert stats["splits"] > 0 and stats["flips"] > 0
+
+
+def test_where_numpys_arccos_is_not_acos_the_rounds_run(monkeypatch: pytest.MonkeyPatch) -> None:
+    V, F = _grid(seed=6, z=0.3)
+    one_call = gs.grow_surface(V, F, iterations=15, noise=0.2, seed=6)
+    monkeypatch.setattr(gs, "_acos_ok", [False])
+    X = V.astype(np.float64)
+    E, FE, _ = edge_topology(F, len(X))
+    assert gs._topology_native(X, F, E, FE, np.ones(len(E)), [], 1.0, 0.4, 10**6) is gs._NUMPY
+    rounds = gs.grow_surface(V, F, iterations=15, noise=0.2, seed=6)
+    _same_array(one_call.mesh.vertices, rounds.mesh.vertices)
+    _same_array(one_call.mesh.corner_verts, rounds.mesh.corner_verts)
+    _stats_equal(one_call.stats, rounds.stats)

@@ -24,7 +24,8 @@
  *     _update_edges; bp_growth_flip_test / bp_growth_flip_apply: _flip_surface. The flip
  *     test's arccos stays numpy's (its SIMD arccos differs from libm's acos on some CPUs): the
  *     first kernel gives the clipped cosines of the edges that pass every other test, the
- *     caller takes np.arccos, the second kernel goes on.
+ *     caller takes np.arccos, the second kernel goes on. growth_topology.c runs all of one
+ *     iteration's rounds in one call where np.arccos is libm's acos (checked once).
  *
  * Floating point: each number is the numpy expression's, operation by operation, in its
  * order (built with -ffp-contract=off and no fast-math): np.linalg.norm of rows adds x + y
@@ -44,25 +45,10 @@
 #include <unistd.h>
 #endif
 
+#include "np_math.h"
 #include "vec3.h"
 
 #define BP_NO_MEMORY (-2)
-
-static inline double np_maximum(double a, double b) {
-    if (a != a) return a;
-    if (b != b) return b;
-    return a >= b ? a : b;
-}
-
-static inline double np_minimum(double a, double b) {
-    if (a != a) return a;
-    if (b != b) return b;
-    return a <= b ? a : b;
-}
-
-static inline double np_clip(double x, double lo, double hi) {
-    return np_minimum(np_maximum(x, lo), hi);
-}
 
 /* ============================================================ query_pairs ============= */
 
@@ -1702,19 +1688,6 @@ int64_t bp_growth_split_apply(const double *X, int64_t n, const int64_t *F, int6
 
 /* ============================================================ flips =================== */
 
-static inline double norm3(const double *x) {
-    return sqrt(x[0] * x[0] + x[1] * x[1] + x[2] * x[2]);
-}
-
-/* clipped cosine of the angle at `at` between x and y (_flip_surface's angle, before arccos) */
-static inline double cos_at(const double *at, const double *x, const double *y) {
-    double a[3], b[3];
-    sub3(x, at, a);
-    sub3(y, at, b);
-    double c = dot3(a, b) / np_maximum(norm3(a) * norm3(b), 1e-300);
-    return np_clip(c, -1.0, 1.0);
-}
-
 /* _flip_surface up to the arccos. Tested edges: count == 2 and (faces == NULL or an edge of
  * one of the nfc faces). For each tested edge (ascending) that passes p != q, min_length <=
  * |p - q| <= s and the two fold tests, writes to out (rows of 8 int64: edge, f1, f2, u, v,
@@ -1782,28 +1755,8 @@ int64_t bp_growth_flip_test(const double *X, const int64_t *F, int64_t nf, const
         const Rec *r = &rec[e];
         int64_t u = r->u, v = r->v, p = r->p, q = r->q;
         if (p == q) continue;
-        const double *cu = X + 3 * u, *cv = X + 3 * v, *cp = X + 3 * p, *cq = X + 3 * q;
-        double d[3];
-        sub3(cp, cq, d);
-        double new_len = norm3(d);
-        if (!(new_len >= lo && new_len <= s)) continue;
-        double x1[3], y1[3], n1[3], n2[3], m1[3], m2[3], ref[3];
-        sub3(cv, cu, x1);
-        sub3(cp, cu, y1);
-        cross3(x1, y1, n1);
-        sub3(cu, cv, x1);
-        sub3(cq, cv, y1);
-        cross3(x1, y1, n2);
-        sub3(cq, cu, x1);
-        sub3(cp, cu, y1);
-        cross3(x1, y1, m1);
-        sub3(cv, cq, x1);
-        sub3(cp, cq, y1);
-        cross3(x1, y1, m2);
-        ref[0] = n1[0] + n2[0];
-        ref[1] = n1[1] + n2[1];
-        ref[2] = n1[2] + n2[2];
-        if (!(dot3(m1, ref) > 0 && dot3(m2, ref) > 0)) continue;
+        double new_len, c1, c2;
+        if (!flip_geometry(X, u, v, p, q, s, lo, &new_len, &c1, &c2)) continue;
         int64_t *o = out + 8 * k;
         o[0] = e;
         o[1] = r->f1;
@@ -1813,8 +1766,8 @@ int64_t bp_growth_flip_test(const double *X, const int64_t *F, int64_t nf, const
         o[5] = p;
         o[6] = q;
         o[7] = 0;
-        cos1[k] = cos_at(cp, cu, cv);
-        cos2[k] = cos_at(cq, cu, cv);
+        cos1[k] = c1;
+        cos2[k] = c2;
         dist[k] = new_len;
         k++;
     }
