@@ -502,8 +502,17 @@ def _remesh_in_rounds(
     return X, F, E, FE, count, rest, extra, stats, capped  # fmt: skip
 
 
+@pytest.mark.parametrize("threads", [1, 3])
 @pytest.mark.parametrize("seed", [0, 1, 2, 3])
-def test_the_remeshing_in_one_call_is_the_rounds_one_by_one(seed: int) -> None:
+def test_the_remeshing_in_one_call_is_the_rounds_one_by_one(seed: int, threads: int) -> None:
+    _walk_config(threads, 0)  # the flip tests on `threads` threads at any size
+    try:
+        _remesh_case(seed)
+    finally:
+        _walk_config(-1, -1)
+
+
+def _remesh_case(seed: int) -> None:
     X, F, L = _grown(iterations=6 + 4 * seed, seed=seed)
     rng = np.random.default_rng(seed)
     X = X + rng.normal(size=X.shape) * (0.1 + 0.05 * seed) * L  # long edges, bad angles

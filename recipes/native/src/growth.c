@@ -46,6 +46,7 @@
 #endif
 
 #include "np_math.h"
+#include "threads.h"
 #include "vec3.h"
 
 #define BP_NO_MEMORY (-2)
@@ -548,8 +549,8 @@ static void traverse_checking(Walk *w, int64_t a, int64_t b) {
 
 /* ------------------------------------------------------------ the walk on threads --- */
 
-/* Threads for the walk: cfg_threads (0: the online CPUs, at most 4), used from
- * cfg_min_points points on (below, a thread costs more than it saves). */
+/* Threads for the walk and the flip tests (threads.h): cfg_threads (0: the online CPUs, at
+ * most 4), used from cfg_min_points items on (below, a thread costs more than it saves). */
 #define WALK_MIN_POINTS 20000
 static int64_t cfg_threads = 0, cfg_min_points = WALK_MIN_POINTS;
 
@@ -560,7 +561,7 @@ int64_t bp_growth_walk_config(int64_t threads, int64_t min_points) {
     return 0;
 }
 
-static int64_t walk_threads(int64_t n) {
+int64_t bp_growth_threads(int64_t n) {
 #if defined(_WIN32)
     (void)n;
     return 1;
@@ -1170,7 +1171,7 @@ static int64_t walk(const KDNode *nodes, int64_t nnodes, const double *data,
     w.stack = (RRItem *)malloc(64 * sizeof(RRItem));
     if (w.stack == NULL) w.failed = 1;
     if (!w.failed) {
-        int64_t threads = walk_threads(n);
+        int64_t threads = bp_growth_threads(n);
         if (threads > 1 && m == 3 && n < INT32_MAX)
             walk_parallel(&w, threads);
         else

@@ -15,13 +15,16 @@
  * The flip test's arccos is libm's acos here: the caller uses this kernel only where numpy's
  * np.arccos gave acos's bits on its check values (growth_surface._topology_ok); elsewhere the
  * rounds one by one take numpy's arccos between their two kernels. */
-#define _DEFAULT_SOURCE
 #include <math.h>
 #include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
+#if !defined(_WIN32)
+#include <pthread.h>
+#endif
 
 #include "np_math.h"
+#include "threads.h"
 
 #define BP_NO_MEMORY (-2)
 #define BP_DECLINED (-4) /* an edge of three faces: not a manifold; the caller takes the rounds */
@@ -307,17 +310,13 @@ typedef struct {
     double excess, dist;
 } Cand;
 
-/* One _flip_surface round over `tested` (slots, in key order). Writes the changed faces (f1
- * of each flip, then f2) to *changed (malloc'd); returns the flips (0: None). */
-static int64_t flip_round(Topo *t, const int64_t *tested, int64_t nt, int64_t **changed) {
-    *changed = NULL;
-    Cand *cd = (Cand *)malloc((size_t)(nt > 0 ? nt : 1) * sizeof(Cand));
-    if (cd == NULL) {
-        t->failed = BP_NO_MEMORY;
-        return 0;
-    }
+/* The geometric tests of the tested edges [from, to) (the rounds' bp_growth_flip_test, with
+ * libm's acos for the arccos): the edges that pass, in order, written to cd from its start;
+ * returns their number. */
+static int64_t flip_tests_range(const Topo *t, const int64_t *tested, int64_t from, int64_t to,
+                                Cand *cd) {
     int64_t k = 0;
-    for (int64_t i = 0; i < nt; ++i) {
+    for (int64_t i = from; i < to; ++i) {
         int64_t e = tested[i];
         int64_t a0 = t->c0[e], a1 = t->c1[e];
         int64_t f1 = a0 / 3, k1 = a0 % 3, f2 = a1 / 3, k2 = a1 % 3;
@@ -337,6 +336,73 @@ static int64_t flip_round(Topo *t, const int64_t *tested, int64_t nt, int64_t **
         c->excess = acos(c1) + acos(c2) - 3.141592653589793;
         c->dist = len;
     }
+    return k;
+}
+
+#if !defined(_WIN32)
+typedef struct {
+    const Topo *t;
+    const int64_t *tested;
+    int64_t from, to, k;
+    Cand *cd;
+} TestChunk;
+
+static void *test_chunk(void *arg) {
+    TestChunk *c = (TestChunk *)arg;
+    c->k = flip_tests_range(c->t, c->tested, c->from, c->to, c->cd + c->from);
+    return NULL;
+}
+#endif
+
+/* flip_tests_range over all nt, on bp_growth_threads(nt) threads (a full round: the tests
+ * wait on memory, and threads overlap the waits): each thread tests a run of the edges into
+ * its part of cd, and the parts are then closed up in order. */
+static int64_t flip_tests(const Topo *t, const int64_t *tested, int64_t nt, Cand *cd) {
+#if !defined(_WIN32)
+    int64_t threads = bp_growth_threads(nt);
+    if (threads > 4) threads = 4;
+    if (threads > 1 && nt >= threads) {
+        TestChunk ch[4];
+        pthread_t tid[4];
+        int started[4] = {0, 0, 0, 0};
+        for (int64_t i = 0; i < threads; ++i) {
+            ch[i].t = t;
+            ch[i].tested = tested;
+            ch[i].from = nt * i / threads;
+            ch[i].to = nt * (i + 1) / threads;
+            ch[i].cd = cd;
+            ch[i].k = 0;
+        }
+        for (int64_t i = 1; i < threads; ++i)
+            started[i] = pthread_create(&tid[i], NULL, test_chunk, &ch[i]) == 0;
+        test_chunk(&ch[0]);
+        for (int64_t i = 1; i < threads; ++i) {
+            if (started[i])
+                pthread_join(tid[i], NULL);
+            else
+                test_chunk(&ch[i]); /* no thread: here */
+        }
+        int64_t k = ch[0].k;
+        for (int64_t i = 1; i < threads; ++i) {
+            memmove(cd + k, cd + ch[i].from, (size_t)ch[i].k * sizeof(Cand));
+            k += ch[i].k;
+        }
+        return k;
+    }
+#endif
+    return flip_tests_range(t, tested, 0, nt, cd);
+}
+
+/* One _flip_surface round over `tested` (slots, in key order). Writes the changed faces (f1
+ * of each flip, then f2) to *changed (malloc'd); returns the flips (0: None). */
+static int64_t flip_round(Topo *t, const int64_t *tested, int64_t nt, int64_t **changed) {
+    *changed = NULL;
+    Cand *cd = (Cand *)malloc((size_t)(nt > 0 ? nt : 1) * sizeof(Cand));
+    if (cd == NULL) {
+        t->failed = BP_NO_MEMORY;
+        return 0;
+    }
+    int64_t k = flip_tests(t, tested, nt, cd);
     /* candidates: excess > 1e-6 and p-q not an edge yet (the table before this round) */
     int64_t nc = 0;
     for (int64_t i = 0; i < k; ++i) {
