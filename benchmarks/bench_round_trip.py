@@ -114,7 +114,7 @@ def main() -> None:
     p.add_argument("--think", type=float, nargs="+", default=[0.0, 3.0], help="s before it")
     a = p.parse_args()
     with tempfile.TemporaryDirectory(prefix="bp_rt_") as tmp:
-        for think in a.think:
+        for think in a.think if a.first > 0 else []:  # --first 0: the round trip alone
             for prestart in (False, True):
                 runs = [
                     first_call(Path(tmp) / f"f{think}{prestart}{i}", prestart, think)
