@@ -55,8 +55,8 @@ typedef struct {
     int failed;
 } Topo;
 
-static int reserve(void **buf, int64_t *cap, int64_t need, size_t size, int64_t have) {
-    (void)have;
+/* *buf grown (doubling, from 64) to hold `need` items of `size` bytes; 0: out of memory */
+static int reserve(void **buf, int64_t *cap, int64_t need, size_t size) {
     if (need <= *cap) return 1;
     int64_t c = *cap > 0 ? *cap : 64;
     while (c < need) c *= 2;
@@ -89,9 +89,9 @@ static int room_faces(Topo *t, int64_t more) {
     int64_t c = t->nf_cap > 64 ? t->nf_cap : 64, c2;
     while (c < t->nf + more) c *= 2;
     c2 = t->nf_cap;
-    if (!reserve((void **)&t->F, &c2, c, 3 * sizeof(int64_t), 0)) return 0;
+    if (!reserve((void **)&t->F, &c2, c, 3 * sizeof(int64_t))) return 0;
     c2 = t->nf_cap;
-    if (!reserve((void **)&t->FS, &c2, c, 3 * sizeof(int64_t), 0)) return 0;
+    if (!reserve((void **)&t->FS, &c2, c, 3 * sizeof(int64_t))) return 0;
     t->nf_cap = c;
     return 1;
 }
@@ -104,12 +104,12 @@ static int room_slots(Topo *t, int64_t more) {
                       (void **)&t->mark, (void **)&t->rest, (void **)&t->ln};
     for (int i = 0; i < 7; ++i) {
         int64_t c2 = t->ns_cap;
-        if (!reserve(bufs[i], &c2, c, 8, 0)) return 0;
+        if (!reserve(bufs[i], &c2, c, 8)) return 0;
     }
     int64_t c2 = t->ns_cap;
-    if (!reserve((void **)&t->alive, &c2, c, 1, 0)) return 0;
+    if (!reserve((void **)&t->alive, &c2, c, 1)) return 0;
     c2 = t->ns_cap;
-    if (!reserve((void **)&t->has_ln, &c2, c, 1, 0)) return 0;
+    if (!reserve((void **)&t->has_ln, &c2, c, 1)) return 0;
     t->ns_cap = c;
     return 1;
 }
@@ -729,7 +729,7 @@ static int64_t split_round(Topo *t, int64_t room, int64_t **marked, int64_t *nma
             if (t->alive[mk[i]]) mk[m2++] = mk[i];
         int64_t first_new = t->ns - (2 * k + nfs);
         int64_t need = m2 + 2 * k + nfs;
-        if (!reserve((void **)marked, mcap, need, sizeof(int64_t), m2)) {
+        if (!reserve((void **)marked, mcap, need, sizeof(int64_t))) {
             t->failed = BP_NO_MEMORY;
         } else {
             mk = *marked;
@@ -740,7 +740,7 @@ static int64_t split_round(Topo *t, int64_t room, int64_t **marked, int64_t *nma
     }
     if (!t->failed) {
         int64_t had = *flag_cap;
-        if (!reserve((void **)face_flag, flag_cap, t->nf, 1, 0)) {
+        if (!reserve((void **)face_flag, flag_cap, t->nf, 1)) {
             t->failed = BP_NO_MEMORY;
         } else {
             uint8_t *fl = *face_flag;
@@ -820,7 +820,7 @@ void *bp_growth_topology(const double *X, int64_t n, int64_t nx, const uint64_t 
     if (!t->failed) flips(t, NULL, 0, &nflips, &flipped);
     /* the lengths, and the edges longer than s, once: nothing moves in the rounds */
     if (!t->failed) {
-        if (!reserve((void **)&marked, &mcap, t->ns + 1, sizeof(int64_t), 0)) {
+        if (!reserve((void **)&marked, &mcap, t->ns + 1, sizeof(int64_t))) {
             t->failed = BP_NO_MEMORY;
         } else {
             for (int64_t e = 0; e < t->ns; ++e) {
@@ -831,7 +831,7 @@ void *bp_growth_topology(const double *X, int64_t n, int64_t nx, const uint64_t 
             }
         }
     }
-    if (!t->failed && reserve((void **)&face_flag, &flag_cap, t->nf + 1, 1, 0))
+    if (!t->failed && reserve((void **)&face_flag, &flag_cap, t->nf + 1, 1))
         memset(face_flag, 0, (size_t)flag_cap);
     else if (!t->failed)
         t->failed = BP_NO_MEMORY;
