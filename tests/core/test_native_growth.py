@@ -547,3 +547,29 @@ def test_where_numpys_arccos_is_not_acos_the_rounds_run(monkeypatch: pytest.Monk
     _same_array(one_call.mesh.vertices, rounds.mesh.vertices)
     _same_array(one_call.mesh.corner_verts, rounds.mesh.corner_verts)
     _stats_equal(one_call.stats, rounds.stats)
+
+
+def test_two_growths_on_two_threads_are_each_the_run_alone() -> None:
+    """The kernels keep no state between calls: two runs at once (ctypes lets go of the GIL)
+    give what each gives alone."""
+    import threading
+
+    inputs = [_grid(24, seed=s, z=0.3) for s in (7, 8)]
+    alone = [gs.grow_surface(V, F, iterations=12, noise=0.2, seed=s)
+             for (V, F), s in zip(inputs, (7, 8), strict=True)]  # fmt: skip
+    got: list[Any] = [None, None]
+
+    def run(i: int) -> None:
+        V, F = inputs[i]
+        got[i] = gs.grow_surface(V, F, iterations=12, noise=0.2, seed=7 + i)
+
+    for _ in range(3):
+        threads = [threading.Thread(target=run, args=(i,)) for i in range(2)]
+        for t in threads:
+            t.start()
+        for t in threads:
+            t.join()
+        for a, b in zip(got, alone, strict=True):
+            _same_array(a.mesh.vertices, b.mesh.vertices)
+            _same_array(a.mesh.corner_verts, b.mesh.corner_verts)
+            _stats_equal(a.stats, b.stats)

@@ -265,16 +265,35 @@ static inline double slot_len(const Topo *t, int64_t sl) {
 
 /* ---------------------------------------------------------------- sorting ------------- */
 
-static const Topo *sort_topo; /* qsort has no context argument in C99 */
+typedef struct {
+    int64_t a, b, slot;
+} KeyedSlot;
 
-static int cmp_slot(const void *x, const void *y) {
-    int64_t a = *(const int64_t *)x, b = *(const int64_t *)y;
-    return slot_less(sort_topo, a, b) ? -1 : (slot_less(sort_topo, b, a) ? 1 : 0);
+static int cmp_keyed(const void *x, const void *y) {
+    const KeyedSlot *p = (const KeyedSlot *)x, *q = (const KeyedSlot *)y;
+    if (p->a != q->a) return p->a < q->a ? -1 : 1;
+    return (p->b > q->b) - (p->b < q->b);
 }
 
-static void sort_slots(const Topo *t, int64_t *s, int64_t k) {
-    sort_topo = t;
-    qsort(s, (size_t)k, sizeof(int64_t), cmp_slot);
+/* s (k live slots, distinct keys) in key order. The keys travel with the slots (qsort has no
+ * context argument, and a global one would race between two calls on two threads). Returns
+ * 0 when out of memory (t->failed set). */
+static int sort_slots(Topo *t, int64_t *s, int64_t k) {
+    if (k < 2) return 1;
+    KeyedSlot *ks = (KeyedSlot *)malloc((size_t)k * sizeof(KeyedSlot));
+    if (ks == NULL) {
+        t->failed = BP_NO_MEMORY;
+        return 0;
+    }
+    for (int64_t i = 0; i < k; ++i) {
+        ks[i].a = t->ea[s[i]];
+        ks[i].b = t->eb[s[i]];
+        ks[i].slot = s[i];
+    }
+    qsort(ks, (size_t)k, sizeof(KeyedSlot), cmp_keyed);
+    for (int64_t i = 0; i < k; ++i) s[i] = ks[i].slot;
+    free(ks);
+    return 1;
 }
 
 static int cmp_i64(const void *x, const void *y) {
@@ -617,7 +636,10 @@ static int64_t split_round(Topo *t, int64_t room, int64_t **marked, int64_t *nma
     for (int64_t i = 0; i < nfm; ++i)
         for (int j = 0; j < 3; ++j) t->mark[t->FS[3 * fm[i] + j]] = -1;
     free(fm);
-    sort_slots(t, ok, k);
+    if (!sort_slots(t, ok, k)) {
+        free(ok);
+        return 0;
+    }
     if (k > room) {
         Ranked *rk = (Ranked *)malloc((size_t)k * sizeof(Ranked));
         if (rk == NULL) {
@@ -635,7 +657,10 @@ static int64_t split_round(Topo *t, int64_t room, int64_t **marked, int64_t *nma
         for (int64_t i = 0; i < room; ++i) ok[i] = rk[i].i;
         free(rk);
         k = room;
-        sort_slots(t, ok, k);
+        if (!sort_slots(t, ok, k)) {
+            free(ok);
+            return 0;
+        }
     }
     if (k == 0) { /* (marked edges, none the longest of all its faces: cannot happen) */
         free(ok);
@@ -900,7 +925,12 @@ int64_t bp_growth_topology_take(void *handle, double *X, const uint64_t *extra_o
     int64_t k = 0;
     for (int64_t e = t->ne0; e < t->ns; ++e)
         if (t->alive[e]) fresh[k++] = e;
-    sort_slots(t, fresh, k);
+    if (!sort_slots(t, fresh, k)) {
+        free(fresh);
+        free(remap);
+        bp_growth_topology_free(t);
+        return BP_NO_MEMORY;
+    }
     /* the input's live edges keep their order (sorted): merge the new ones in */
     int64_t pos = 0, i = 0, j = 0;
     for (;;) {
