@@ -10,7 +10,7 @@ import math
 
 import anyio
 import pytest
-from hypothesis import HealthCheck, Phase, given, settings
+from hypothesis import HealthCheck, Phase, example, given, settings
 from hypothesis import strategies as st
 from mcp import Client
 
@@ -52,6 +52,7 @@ run = call_tools
     max_examples=60, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
 )
 @given(args=vessel_args)
+@example(args={"spine": [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [1.0, 0.0, 5.960464477539063e-08]]})
 def test_random_build_vessel_arguments_never_crash(clean, args) -> None:
     before = clean.call("scene_info")[0]["count"]
     (res,) = run(clean, [("build_vessel", args)])
@@ -68,7 +69,11 @@ def test_random_build_vessel_arguments_never_crash(clean, args) -> None:
         s = res.structured_content["stats"]
         assert after == before + 1
         assert s["vertices"] > 0 and math.isfinite(s["area"])
-        assert s["watertight"] == (s["boundary_edges"] == 0 and s["is_manifold"])
+        # watertight also needs every face of non-zero width (recipes/measure.py): a spine
+        # step below float32's resolution (Hypothesis found [1, 0, 6e-8] after [1, 0, 0])
+        # gives a closed, manifold tube with zero-width faces, honestly not watertight
+        closed = s["boundary_edges"] == 0 and s["is_manifold"]
+        assert s["watertight"] == (closed and s["degenerate_faces"] == 0)
 
 
 small = st.one_of(
