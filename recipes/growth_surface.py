@@ -249,8 +249,7 @@ def _topology_native(
     of :func:`_split_surface`, then :func:`_flips` of the split faces) in one
     bp_growth_topology call, the same answer as those rounds; or _NUMPY (no kernel, acos not
     numpy's arccos here, or a case it declines). Returns (X, F, E, FE, count, rest, extra,
-    flips, splits, short splits, whether anything flipped, whether the vertex cap stopped the
-    splits)."""
+    flips, splits, short splits, whether the vertex cap stopped the splits)."""
     P, I64, F64 = native.P, native.I64, native.F64
     run = native.function("bp_growth_topology", P, P, I64, I64, P, P, P, I64, P, I64, P, P,
                           F64, F64, I64, I64, P, P)  # fmt: skip
@@ -264,7 +263,7 @@ def _topology_native(
     extra = [_f64(x) for x in extra]
     src = np.array([x.ctypes.data for x in extra], np.uint64)
     width = np.array([int(np.prod(x.shape[1:])) for x in extra], np.int64)
-    res = np.zeros(8, np.int64)
+    res = np.zeros(7, np.int64)
     status = np.zeros(1, np.int64)
     handle = run(
         X.ctypes.data, len(X), len(extra), src.ctypes.data, width.ctypes.data, F.ctypes.data,
@@ -276,7 +275,7 @@ def _topology_native(
             return _NUMPY
         _check(int(status[0]))
         return _NUMPY
-    n, nf, ne, flips, splits, short, flipped, capped = (int(v) for v in res)
+    n, nf, ne, flips, splits, short, capped = (int(v) for v in res)
     try:
         X2 = np.empty((n, 3))
         extra2 = [np.empty((n, *x.shape[1:])) for x in extra]
@@ -288,8 +287,7 @@ def _topology_native(
         raise
     _check(take(handle, X2.ctypes.data, dst.ctypes.data, F2.ctypes.data, E2.ctypes.data,
                 FE2.ctypes.data, count2.ctypes.data, rest2.ctypes.data))  # fmt: skip
-    return (X2, F2, E2, FE2, count2, rest2, extra2, flips, splits, short, bool(flipped),
-            bool(capped))  # fmt: skip
+    return X2, F2, E2, FE2, count2, rest2, extra2, flips, splits, short, bool(capped)
 
 
 def _split_surface(
@@ -731,8 +729,8 @@ def grow_surface(
             stats["flips"] += nflip
             stats["splits"] += nsplit
             stats["short_splits"] += nshort
-            topo_changed = phase[10] or nsplit > 0
-            if phase[11]:
+            topo_changed = nflip > 0 or nsplit > 0
+            if phase[10]:
                 reason = "max_vertices"
         elif split:
             F, E, FE, count, rest = _flips(X, F, E, FE, count, rest, s, lo, stats)

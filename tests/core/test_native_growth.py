@@ -531,7 +531,7 @@ def _remesh_case(seed: int) -> None:
             _same_array(a, b)
         stats = want[7]
         assert got[7:10] == (stats["flips"], stats["splits"], stats["short_splits"])
-        assert got[11] == want[8]
+        assert got[10] == want[8]
         if cap == 10**6:
             assert stats["splits"] > 0 and stats["flips"] > 0
 

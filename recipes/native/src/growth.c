@@ -45,6 +45,7 @@
 #include <unistd.h>
 #endif
 
+#include "buffers.h"
 #include "np_math.h"
 #include "threads.h"
 #include "vec3.h"
@@ -123,26 +124,6 @@ typedef struct Task {
     double mins[2][MAXM], maxes[2][MAXM], min_distance, max_distance;
     int64_t thread, start, end;
 } Task;
-
-/* a buffer grown to hold at least `need` items of `size` bytes (doubling); large ones asked
- * for in transparent huge pages (a 4 KiB page fault costs ~4 us here); 0 when out of memory */
-static int grow(void **buf, int64_t *cap, int64_t need, size_t size) {
-    if (need <= *cap) return 1;
-    int64_t c = *cap > 0 ? *cap : 1024;
-    while (c < need) c *= 2;
-    void *q = realloc(*buf, (size_t)c * size);
-    if (q == NULL) return 0;
-#if defined(__linux__) && defined(MADV_HUGEPAGE)
-    size_t bytes = (size_t)c * size, page = 4096;
-    if (bytes >= ((size_t)4 << 20)) {
-        uintptr_t from = ((uintptr_t)q + page - 1) / page * page;
-        madvise((void *)from, ((uintptr_t)q + bytes - from) / page * page, MADV_HUGEPAGE);
-    }
-#endif
-    *buf = q;
-    *cap = c;
-    return 1;
-}
 
 /* fmax (C99: the other operand when one is NaN), inline */
 static inline double fmax_(double a, double b) {
@@ -224,6 +205,15 @@ static void pop(Walk *w) {
 
 /* add_ordered_pair(indices[pi], indices[pj]), then the caller's filter; pi, pj are tree
  * positions (mode 1 looks the edge up among pi's neighbours, in tree positions too) */
+/* a pair's force f, on hi (tree position phi) into rep and on lo (plo) into neg */
+static inline void add_force(Walk *w, int64_t plo, int64_t phi, const double *f) {
+    double *rh = w->rep + 3 * phi, *nl = w->neg + 3 * plo;
+    for (int c = 0; c < 3; ++c) {
+        rh[c] += f[c];
+        nl[c] += f[c];
+    }
+}
+
 /* a pair that stays: written out (where out has room), and with rep its repulsion as
  * _repulsion_forces takes it: d = X[hi] - X[lo], the force on hi summed in rep, on lo in neg,
  * in pair order. plo, phi: the tree positions of lo and hi. The positions are read from the
@@ -268,13 +258,8 @@ static inline void out_pair(Walk *w, int64_t lo, int64_t hi, int64_t plo, int64_
     }
     w->count++;
     if (near) {
-        double *rh = w->rep + 3 * phi, *nl = w->neg + 3 * plo;
-        rh[0] += f0;
-        rh[1] += f1;
-        rh[2] += f2;
-        nl[0] += f0;
-        nl[1] += f1;
-        nl[2] += f2;
+        const double f[3] = {f0, f1, f2};
+        add_force(w, plo, phi, f);
     }
 }
 
@@ -396,6 +381,17 @@ static void traverse_no_checking(Walk *w, int64_t a, int64_t b) {
     }
 }
 
+static void traverse_checking(Walk *w, int64_t a, int64_t b);
+
+/* push the split of node `split` on rectangle `which` (1, 2), direction (LESS 1, GREATER 2),
+ * walk (a, b) there, pop: query_pairs.cxx's step into one child pair */
+static void descend(Walk *w, int64_t which, int64_t direction, const KDNode *split, int64_t a,
+                    int64_t b) {
+    push(w, which, direction, split->split_dim, split->split);
+    traverse_checking(w, a, b);
+    pop(w);
+}
+
 static void add_task(Walk *w, int64_t a, int64_t b) {
     if (!grow((void **)&w->tasks, &w->tasks_cap, w->ntasks + 1, sizeof(Task))) {
         w->failed = 1;
@@ -490,27 +486,19 @@ static void traverse_checking(Walk *w, int64_t a, int64_t b) {
         } else {
             int64_t l2 = n2->less, g2 = n2->greater;
             if (!far(w, a, l2)) {
-                push(w, 2, 1, n2->split_dim, n2->split);
-                traverse_checking(w, a, l2);
-                pop(w);
+                descend(w, 2, 1, n2, a, l2);
             }
             if (!far(w, a, g2)) {
-                push(w, 2, 2, n2->split_dim, n2->split);
-                traverse_checking(w, a, g2);
-                pop(w);
+                descend(w, 2, 2, n2, a, g2);
             }
         }
     } else if (n2->split_dim == -1) {
         int64_t l1 = n1->less, g1 = n1->greater;
         if (!far(w, l1, b)) {
-            push(w, 1, 1, n1->split_dim, n1->split);
-            traverse_checking(w, l1, b);
-            pop(w);
+            descend(w, 1, 1, n1, l1, b);
         }
         if (!far(w, g1, b)) {
-            push(w, 1, 2, n1->split_dim, n1->split);
-            traverse_checking(w, g1, b);
-            pop(w);
+            descend(w, 1, 2, n1, g1, b);
         }
     } else {
         int64_t l1 = n1->less, g1 = n1->greater, l2 = n2->less, g2 = n2->greater;
@@ -519,28 +507,20 @@ static void traverse_checking(Walk *w, int64_t a, int64_t b) {
         if (ll || lg) {
             push(w, 1, 1, n1->split_dim, n1->split);
             if (ll) {
-                push(w, 2, 1, n2->split_dim, n2->split);
-                traverse_checking(w, l1, l2);
-                pop(w);
+                descend(w, 2, 1, n2, l1, l2);
             }
             if (lg) {
-                push(w, 2, 2, n2->split_dim, n2->split);
-                traverse_checking(w, l1, g2);
-                pop(w);
+                descend(w, 2, 2, n2, l1, g2);
             }
             pop(w);
         }
         if (gl || gg) {
             push(w, 1, 2, n1->split_dim, n1->split);
             if (gl) {
-                push(w, 2, 1, n2->split_dim, n2->split);
-                traverse_checking(w, g1, l2);
-                pop(w);
+                descend(w, 2, 1, n2, g1, l2);
             }
             if (gg) {
-                push(w, 2, 2, n2->split_dim, n2->split);
-                traverse_checking(w, g1, g2);
-                pop(w);
+                descend(w, 2, 2, n2, g1, g2);
             }
             pop(w);
         }
@@ -656,13 +636,7 @@ static void walk_parallel(Walk *w, int64_t threads) {
                     w->out[2 * w->count + 1] = w->indices[phi];
                 }
                 w->count++;
-                if (r[i].near) {
-                    double *rh = w->rep + 3 * phi, *nl = w->neg + 3 * plo;
-                    for (int c = 0; c < 3; ++c) {
-                        rh[c] += r[i].f[c];
-                        nl[c] += r[i].f[c];
-                    }
-                }
+                if (r[i].near) add_force(w, plo, phi, r[i].f);
             }
         }
     }

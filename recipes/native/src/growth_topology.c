@@ -15,6 +15,7 @@
  * The flip test's arccos is libm's acos here: the caller uses this kernel only where numpy's
  * np.arccos gave acos's bits on its check values (growth_surface._topology_ok); elsewhere the
  * rounds one by one take numpy's arccos between their two kernels. */
+#define _DEFAULT_SOURCE /* madvise (buffers.h) */
 #include <math.h>
 #include <stdint.h>
 #include <stdlib.h>
@@ -23,6 +24,7 @@
 #include <pthread.h>
 #endif
 
+#include "buffers.h"
 #include "np_math.h"
 #include "threads.h"
 
@@ -46,7 +48,7 @@ typedef struct {
     /* edge slots: the input's edges 0..ne0-1 (sorted by key), then new ones */
     int64_t *ea, *eb, *c0, *c1, *mark;
     double *rest, *ln;
-    uint8_t *alive, *has_ln;
+    uint8_t *alive;
     int64_t ns, ns_cap, ne0;
     /* new edges by key (open addressing; a dead slot's entry stays, skipped) */
     int64_t *hk, *hs;
@@ -54,18 +56,6 @@ typedef struct {
     double s, lo;
     int failed;
 } Topo;
-
-/* *buf grown (doubling, from 64) to hold `need` items of `size` bytes; 0: out of memory */
-static int reserve(void **buf, int64_t *cap, int64_t need, size_t size) {
-    if (need <= *cap) return 1;
-    int64_t c = *cap > 0 ? *cap : 64;
-    while (c < need) c *= 2;
-    void *q = realloc(*buf, (size_t)c * size);
-    if (q == NULL) return 0;
-    *buf = q;
-    *cap = c;
-    return 1;
-}
 
 /* room for `more` vertices, faces, slots (all the arrays of each) */
 static int room_vertices(Topo *t, int64_t more) {
@@ -89,9 +79,9 @@ static int room_faces(Topo *t, int64_t more) {
     int64_t c = t->nf_cap > 64 ? t->nf_cap : 64, c2;
     while (c < t->nf + more) c *= 2;
     c2 = t->nf_cap;
-    if (!reserve((void **)&t->F, &c2, c, 3 * sizeof(int64_t))) return 0;
+    if (!grow((void **)&t->F, &c2, c, 3 * sizeof(int64_t))) return 0;
     c2 = t->nf_cap;
-    if (!reserve((void **)&t->FS, &c2, c, 3 * sizeof(int64_t))) return 0;
+    if (!grow((void **)&t->FS, &c2, c, 3 * sizeof(int64_t))) return 0;
     t->nf_cap = c;
     return 1;
 }
@@ -104,12 +94,10 @@ static int room_slots(Topo *t, int64_t more) {
                       (void **)&t->mark, (void **)&t->rest, (void **)&t->ln};
     for (int i = 0; i < 7; ++i) {
         int64_t c2 = t->ns_cap;
-        if (!reserve(bufs[i], &c2, c, 8)) return 0;
+        if (!grow(bufs[i], &c2, c, 8)) return 0;
     }
     int64_t c2 = t->ns_cap;
-    if (!reserve((void **)&t->alive, &c2, c, 1)) return 0;
-    c2 = t->ns_cap;
-    if (!reserve((void **)&t->has_ln, &c2, c, 1)) return 0;
+    if (!grow((void **)&t->alive, &c2, c, 1)) return 0;
     t->ns_cap = c;
     return 1;
 }
@@ -200,7 +188,6 @@ static int64_t new_slot(Topo *t, int64_t a, int64_t b, double r) {
     t->mark[sl] = -1;
     t->rest[sl] = r;
     t->alive[sl] = 1;
-    t->has_ln[sl] = 0;
     if (!hash_put(t, sl)) return -1;
     return sl;
 }
@@ -505,11 +492,6 @@ static int64_t flip_round(Topo *t, const int64_t *tested, int64_t nt, int64_t **
     }
     for (int64_t i = 0; i < nflip; ++i) ch[i] = sv[i].f1;
     for (int64_t i = 0; i < nflip; ++i) ch[nflip + i] = sv[i].f2;
-    /* the old corners let go first (relink), then the faces are rewritten */
-    for (int64_t i = 0; i < 2 * nflip; ++i) {
-        int64_t f = ch[i];
-        for (int j = 0; j < 3; ++j) drop_corner(t, t->FS[3 * f + j], 3 * f + j);
-    }
     for (int64_t i = 0; i < nflip; ++i) {
         const Cand *c = &sv[i];
         int64_t *g1 = t->F + 3 * c->f1, *g2 = t->F + 3 * c->f2;
@@ -521,7 +503,7 @@ static int64_t flip_round(Topo *t, const int64_t *tested, int64_t nt, int64_t **
         g2[2] = c->p;
         t->alive[c->e] = 0;
     }
-    relink(t, ch, 2 * nflip, 0); /* (old_below 0: the corners were let go above) */
+    relink(t, ch, 2 * nflip, t->nf); /* (FS still names the old slots: they let go there) */
     free(sv);
     *changed = ch;
     return nflip;
@@ -559,7 +541,7 @@ static int64_t tested_of(Topo *t, const int64_t *faces, int64_t nfc, int64_t **o
 
 /* _flips: up to 3 rounds; the first tests the edges of `faces` (NULL: all), each later one
  * those of the faces the round before changed. */
-static void flips(Topo *t, int64_t *faces, int64_t nfc, int64_t *nflips, int *flipped) {
+static void flips(Topo *t, int64_t *faces, int64_t nfc, int64_t *nflips) {
     int64_t *cur = faces;
     int own = 0;
     for (int round = 0; round < 3 && !t->failed; ++round) {
@@ -580,7 +562,6 @@ static void flips(Topo *t, int64_t *faces, int64_t nfc, int64_t *nflips, int *fl
         own = 0;
         if (k == 0) break;
         *nflips += k;
-        *flipped = 1;
         cur = ch;
         own = 1;
         nfc = 2 * k;
@@ -726,7 +707,6 @@ static int64_t split_round(Topo *t, int64_t room, int64_t **marked, int64_t *nma
             break;
         }
         t->ln[sl] = med; /* as the mark measures it: X[hi] - X[lo] */
-        t->has_ln[sl] = 1;
     }
     t->nf = nf + nfs;
     for (int64_t i = 0; i < k && !t->failed; ++i) {
@@ -739,7 +719,6 @@ static int64_t split_round(Topo *t, int64_t room, int64_t **marked, int64_t *nma
                 break;
             }
             t->ln[sl] = slot_len(t, sl);
-            t->has_ln[sl] = 1;
         }
     }
     for (int64_t i = 0; i < k; ++i) {
@@ -754,7 +733,7 @@ static int64_t split_round(Topo *t, int64_t room, int64_t **marked, int64_t *nma
             if (t->alive[mk[i]]) mk[m2++] = mk[i];
         int64_t first_new = t->ns - (2 * k + nfs);
         int64_t need = m2 + 2 * k + nfs;
-        if (!reserve((void **)marked, mcap, need, sizeof(int64_t))) {
+        if (!grow((void **)marked, mcap, need, sizeof(int64_t))) {
             t->failed = BP_NO_MEMORY;
         } else {
             mk = *marked;
@@ -765,7 +744,7 @@ static int64_t split_round(Topo *t, int64_t room, int64_t **marked, int64_t *nma
     }
     if (!t->failed) {
         int64_t had = *flag_cap;
-        if (!reserve((void **)face_flag, flag_cap, t->nf, 1)) {
+        if (!grow((void **)face_flag, flag_cap, t->nf, 1)) {
             t->failed = BP_NO_MEMORY;
         } else {
             uint8_t *fl = *face_flag;
@@ -785,9 +764,8 @@ static int64_t split_round(Topo *t, int64_t room, int64_t **marked, int64_t *nma
  * rounds (each with the room max_vertices - n), then _flips(the split faces) where any split.
  * Inputs (not changed): X (n, 3), the extras (nx arrays (n, width[i])), F (nf, 3), E (ne, 2)
  * sorted, FE (nf, 3), rest (ne). Returns a handle (the result, kept until
- * bp_growth_topology_take) or NULL with *status BP_NO_MEMORY / BP_DECLINED; res (8): n, nf,
- * ne, flips, splits, short splits, whether a flip happened, whether the vertex cap stopped
- * the splits. */
+ * bp_growth_topology_take) or NULL with *status BP_NO_MEMORY / BP_DECLINED; res (7): n, nf,
+ * ne, flips, splits, short splits, whether the vertex cap stopped the splits. */
 void *bp_growth_topology(const double *X, int64_t n, int64_t nx, const uint64_t *extra,
                          const int64_t *width, const int64_t *F, int64_t nf, const int64_t *E,
                          int64_t ne, const int64_t *FE, const double *rest, double s,
@@ -831,32 +809,29 @@ void *bp_growth_topology(const double *X, int64_t n, int64_t nx, const uint64_t 
             t->c0[e] = t->c1[e] = -1;
             t->mark[e] = -1;
             t->alive[e] = 1;
-            t->has_ln[e] = 0;
         }
         memcpy(t->rest, rest, (size_t)ne * sizeof(double));
         t->ns = ne;
         for (int64_t c = 0; c < 3 * nf && !t->failed; ++c) add_corner(t, t->FS[c], c);
     }
     int64_t nflips = 0, splits = 0, nshort = 0, capped = 0;
-    int flipped = 0;
     int64_t *marked = NULL, mcap = 0, nmarked = 0, flag_cap = 0;
     uint8_t *face_flag = NULL;
     if (!ok) t->failed = BP_NO_MEMORY;
-    if (!t->failed) flips(t, NULL, 0, &nflips, &flipped);
+    if (!t->failed) flips(t, NULL, 0, &nflips);
     /* the lengths, and the edges longer than s, once: nothing moves in the rounds */
     if (!t->failed) {
-        if (!reserve((void **)&marked, &mcap, t->ns + 1, sizeof(int64_t))) {
+        if (!grow((void **)&marked, &mcap, t->ns + 1, sizeof(int64_t))) {
             t->failed = BP_NO_MEMORY;
         } else {
             for (int64_t e = 0; e < t->ns; ++e) {
                 if (!t->alive[e]) continue;
                 t->ln[e] = slot_len(t, e);
-                t->has_ln[e] = 1;
                 if (t->ln[e] > s) marked[nmarked++] = e;
             }
         }
     }
-    if (!t->failed && reserve((void **)&face_flag, &flag_cap, t->nf + 1, 1))
+    if (!t->failed && grow((void **)&face_flag, &flag_cap, t->nf + 1, 1))
         memset(face_flag, 0, (size_t)flag_cap);
     else if (!t->failed)
         t->failed = BP_NO_MEMORY;
@@ -880,7 +855,7 @@ void *bp_growth_topology(const double *X, int64_t n, int64_t nx, const uint64_t 
         } else {
             for (int64_t f = 0; f < t->nf; ++f)
                 if (face_flag[f]) fc[nfc++] = f;
-            flips(t, fc, nfc, &nflips, &flipped);
+            flips(t, fc, nfc, &nflips);
             free(fc);
         }
     }
@@ -899,8 +874,7 @@ void *bp_growth_topology(const double *X, int64_t n, int64_t nx, const uint64_t 
     res[3] = nflips;
     res[4] = splits;
     res[5] = nshort;
-    res[6] = flipped;
-    res[7] = capped;
+    res[6] = capped;
     return t;
 }
 
@@ -977,7 +951,6 @@ void bp_growth_topology_free(void *handle) {
     free(t->rest);
     free(t->ln);
     free(t->alive);
-    free(t->has_ln);
     free(t->hk);
     free(t->hs);
     free(t);
