@@ -7,6 +7,7 @@ vertices and loop starts): docs/facts.md measured 0.011 s for 64,000 vertices th
 
 from __future__ import annotations
 
+import ctypes
 import json
 import time
 from typing import Any
@@ -189,7 +190,7 @@ def mesh_arrays(me: bpy.types.Mesh) -> MeshArrays:
     sizes = np.empty(0, np.int32)
     if nf:
         me.attributes[".corner_vert"].data.foreach_get("value", corner)
-        me.polygons.foreach_get("loop_start", starts)
+        _read_face_starts(me, starts)
         # Faces are stored as offsets: each size is the next start minus its own (reading
         # loop_total costs 19-32 ms at 320k faces, this ~1 ms).
         sizes = np.diff(starts, append=np.int32(nc)).astype(np.int32, copy=False)
@@ -211,6 +212,21 @@ def mesh_arrays(me: bpy.types.Mesh) -> MeshArrays:
         edges=edges.reshape(-1, 2),
         material_indices=mats,
     )
+
+
+def _read_face_starts(me: bpy.types.Mesh, out: np.ndarray) -> None:
+    """Each face's first corner into out (int32, one per face). MeshPolygon items are views
+    into the mesh's face offsets array; where their addresses show one block of int32
+    (_array_base) it is copied at once, checked at both ends against RNA. Else, and where a
+    check fails, foreach_get: 25 ms at 640k faces against 0.3 ms for the copy (Blender 5.2,
+    benchmarks/RESULTS.md)."""
+    nf = len(out)
+    base = _array_base(me.polygons, nf, 4)
+    if base is not None:
+        out[:] = np.ctypeslib.as_array((ctypes.c_int32 * nf).from_address(base))
+        if out[0] == me.polygons[0].loop_start and out[-1] == me.polygons[nf - 1].loop_start:
+            return
+    me.polygons.foreach_get("loop_start", out)
 
 
 def world_arrays(me: bpy.types.Mesh, matrix: Any) -> MeshArrays:

@@ -13,15 +13,13 @@ either way (tests/core/test_native_growth.py). The numpy code below is the fallb
 
 from __future__ import annotations
 
-import os
 from collections.abc import Callable
-from concurrent.futures import ThreadPoolExecutor
 from typing import Any
 
 import numpy as np
 from scipy.spatial import cKDTree
 
-from . import blas_threads, checks, native
+from . import aside, blas_threads, checks, native
 from .errors import InvalidInput
 from .sets import unique
 
@@ -50,25 +48,14 @@ class _Noise:
 
     def soon(self, x: np.ndarray) -> Callable[[], np.ndarray]:
         """self(x), begun now; the returned call gives it. From _NOISE_ASIDE points on (and
-        with a second core) it runs on a worker thread: np.sin (the cost: 12 libm sines per
-        point) releases the GIL, as do the pair kernel's walk and the forces after it, so
-        the noise takes a core of its own. The same function on the same array: the same
+        with a second core) it runs on the worker thread of recipes/aside.py: np.sin (the
+        cost: 12 libm sines per point) releases the GIL, as do the pair kernel's walk and
+        the forces after it, so the noise takes a core of its own. The same function on the same array: the same
         bits either way. x must not change until the call."""
-        if len(x) < _NOISE_ASIDE or (os.cpu_count() or 1) < 2:
-            out = self(x)
-            return lambda: out
-        return _worker().submit(self, x).result
+        return aside.soon(lambda: self(x), aside=len(x) >= _NOISE_ASIDE)
 
 
 _NOISE_ASIDE = 20_000
-_pool: list[ThreadPoolExecutor] = []
-
-
-def _worker() -> ThreadPoolExecutor:
-    """The one worker thread growth hands work to (made on first use, kept)."""
-    if not _pool:
-        _pool.append(ThreadPoolExecutor(1, thread_name_prefix="bp-growth"))
-    return _pool[0]
 
 
 def _params(

@@ -32,7 +32,7 @@ import numpy as np
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
-from . import native
+from . import aside, native
 from .mesh import MeshArrays
 from .meshops import six_volume_terms
 from .sets import unique
@@ -49,6 +49,10 @@ def _components(n_nodes: int, a: np.ndarray, b: np.ndarray) -> tuple[int, np.nda
 #: relative), below which the coordinates every file holds cannot tell it from a line. A small
 #: but well-shaped face is not degenerate, whatever its area.
 ZERO_WIDTH = 1e-7
+
+#: From this many vertices the kernels' positions and geometry run beside their topology
+#: (_native_stats): below it a thread hand-off costs more than it saves.
+_ASIDE = 20_000
 
 #: Odd 64-bit multiplier (the golden ratio's) that mixes z into the (x, y) key.
 _MIX = np.uint64(0x9E3779B97F4A7C15)
@@ -379,17 +383,24 @@ def _native_stats(
     answers. The same definitions and the same numbers, float for float: the kernels repeat
     the numpy path's arithmetic in its order (np.sum's pairwise order included).
     general_only: every vertex by the kernel's general case (tests compare it with the
-    fast case for closed vertices)."""
+    fast case for closed vertices).
+
+    From _ASIDE vertices on, the positions and the geometry run on the worker thread
+    (recipes/aside.py) while the topology runs here: they read only the positions and the
+    faces. The geometry cannot wait for the topology's verdict, so it takes the apex a
+    closed mesh takes (the vertices' mean); an open mesh asked for its volume
+    (volume_always) has its geometry run again about the origin."""
     P, I64, F64 = native.P, native.I64, native.F64
     topology = native.function(
         "bp_mesh_topology", I64, I64, I64, P, P, I64, P, I64, P, I64, P, P, P
     )  # fmt: skip
     geometry = native.function(
-        "bp_mesh_geometry", I64, I64, P, I64, P, P, P, P, P, P, F64, I64, P, P
+        "bp_mesh_geometry", I64, I64, P, I64, P, P, I64, P, P, F64, I64, P, P, P
     )  # fmt: skip
     positions = native.function("bp_vertex_positions", I64, I64, P, P, P)
-    if topology is None or geometry is None or positions is None:
-        return None
+    shells_of = native.function("bp_mesh_shells", I64, I64, I64, P, P, P, P, P)
+    if topology is None or geometry is None or positions is None or shells_of is None:
+        return None  # (a library older than bp_mesh_shells has the older geometry kernel)
     vf, cv, starts, sizes = mesh.vertices, mesh.corner_verts, mesh.face_starts, mesh.face_sizes
     wire = mesh.edges
     arrays: list[tuple[np.ndarray, Any, int]] = [
@@ -405,6 +416,27 @@ def _native_stats(
 
     i32, u8, f32, f64 = np.int32, np.uint8, np.float32, np.float64
     ptr = native.ptr
+    twin = np.empty(nv, u8)
+    box = np.zeros(9)  # min, max and sum of the coordinates
+    sums = np.zeros(2)
+    counts = np.zeros(2, np.int64)
+    zero_width = np.empty(nf, u8)
+
+    def run_geometry(apex: np.ndarray) -> int:
+        extent = float((box[3:6] - box[0:3]).max()) if nv else 0.0
+        return int(geometry(
+            nv, ptr(vf, f32), nf, ptr(starts, i32), ptr(sizes, i32), nc, ptr(cv, i32),
+            ptr(apex, f64), ZERO_WIDTH * max(extent, 1e-30), int(nf > 0), ptr(sums, f64),
+            ptr(counts, np.int64), ptr(zero_width, u8),
+        ))  # fmt: skip
+
+    def positions_and_geometry() -> tuple[int, int]:
+        coincident = int(positions(nv, ptr(vf, f32), ptr(twin, u8), ptr(box, f64)))
+        if coincident < 0:
+            return coincident, 0
+        return coincident, run_geometry(box[6:9] / nv if nv else np.zeros(3))
+
+    later = aside.soon(positions_and_geometry, aside=nv >= _ASIDE)
     part = np.empty(nv, i32)  # each vertex's piece (its smallest vertex)
     bad = np.empty(nv, u8)  # pieces that are not closed shells
     topo = np.zeros(8, np.int64)
@@ -412,38 +444,30 @@ def _native_stats(
         nv, nf, ptr(starts, i32), ptr(sizes, i32), nc, ptr(cv, i32), nw, ptr(wire, i32),
         int(general_only), ptr(part, i32), ptr(bad, u8), ptr(topo, np.int64),
     )  # fmt: skip
-    if status < 0:
+    coincident, geometry_status = later()
+    if status < 0 or coincident < 0 or geometry_status < 0:
         return None
     n_face_edges, boundary, non_manifold_e, inconsistent, nm_vertices, n_wire, loose, n_parts = (
         int(x) for x in topo
     )
-    twin = np.empty(nv, u8)
-    box = np.zeros(9)  # min, max and sum of the coordinates
-    coincident = int(positions(nv, ptr(vf, f32), ptr(twin, u8), ptr(box, f64)))
-    if coincident < 0:
-        return None
+    topo_manifold = nf > 0 and non_manifold_e == 0 and nm_vertices == 0 and inconsistent == 0
+    topo_closed = bool(topo_manifold and boundary == 0)
+    want_volume = topo_closed or (volume_always and nf > 0)
+    if want_volume and not topo_closed and run_geometry(np.zeros(3)) < 0:
+        return None  # the volume about the origin, as the numpy path takes it when open
     if coincident and nf:  # a piece is itself closed unless two of ITS vertices coincide
         twin_v = twin.view(bool)
         own_twin, _ = coincident_vertices(vf[twin_v], part[twin_v])
         bad[part[twin_v][own_twin]] = 1
+    closed_shells = int(
+        shells_of(nv, nf, ptr(starts, i32), ptr(cv, i32), ptr(part, i32), ptr(zero_width, u8),
+                  ptr(bad, u8))
+    )  # fmt: skip
+    if closed_shells < 0:
+        return None
     lo, hi = box[0:3], box[3:6]
     dims = hi - lo  # np.ptp's subtraction
-    extent = float(dims.max()) if nv else 0.0
-
-    topo_manifold = nf > 0 and non_manifold_e == 0 and nm_vertices == 0 and inconsistent == 0
-    topo_closed = bool(topo_manifold and boundary == 0)
-    want_volume = topo_closed or (volume_always and nf > 0)
-    apex = box[6:9] / nv if topo_closed else np.zeros(3)  # v.mean(axis=0)'s division
-    sums = np.zeros(2)
-    counts = np.zeros(3, np.int64)
-    status = geometry(
-        nv, ptr(vf, f32), nf, ptr(starts, i32), ptr(sizes, i32), ptr(cv, i32), ptr(part, i32),
-        ptr(bad, u8), ptr(apex, f64), ZERO_WIDTH * max(extent, 1e-30), int(want_volume),
-        ptr(sums, f64), ptr(counts, np.int64),
-    )  # fmt: skip
-    if status < 0:
-        return None
-    n_tri, degenerate, closed_shells = (int(x) for x in counts)
+    n_tri, degenerate = (int(x) for x in counts)
 
     is_manifold = bool(topo_manifold and coincident == 0)
     zeros = [0.0, 0.0, 0.0]

@@ -10,6 +10,8 @@ cases are checked against each other too. Equality is `==` on the dicts and on t
 from __future__ import annotations
 
 import shutil
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import replace
 from typing import Any
 
@@ -58,10 +60,24 @@ def _check(mesh: MeshArrays, volume_always: bool = False, reference: bool = True
         _check_quiet(mesh, volume_always, reference)
 
 
+@contextmanager
+def _aside(vertices: int) -> Iterator[None]:
+    """measure._ASIDE set to vertices: 0 sends every mesh's positions and geometry to the
+    worker thread, beside the topology."""
+    kept = measure._ASIDE
+    measure._ASIDE = vertices
+    try:
+        yield
+    finally:
+        measure._ASIDE = kept
+
+
 def _check_quiet(mesh: MeshArrays, volume_always: bool, reference: bool) -> None:
     want = measure._numpy_mesh_stats(mesh, volume_always=volume_always)
     _same(measure._native_stats(mesh, volume_always=volume_always), want)
     _same(measure._native_stats(mesh, volume_always=volume_always, general_only=True), want)
+    with _aside(0):
+        _same(measure._native_stats(mesh, volume_always=volume_always), want)
     if reference:
         _same(reference_mesh_stats(mesh, volume_always=volume_always), want)
 
@@ -250,6 +266,8 @@ def test_inputs_the_kernels_decline_go_to_numpy() -> None:
     no_corner = MeshArrays(CUBE_V, np.arange(3), np.array([0, 3]), np.array([3, 0]))
     for m in (bad_index, negative, bad_edge, gap, no_corner):
         assert measure._native_stats(m) is None
+        with _aside(0):  # the geometry, beside the topology, checks the layout itself
+            assert measure._native_stats(m) is None
     doubles = _cube()
     doubles.vertices = doubles.vertices.astype(np.float64)  # not MeshArrays' own dtype
     assert measure._native_stats(doubles) is None

@@ -470,27 +470,29 @@ int64_t bp_vertex_positions(int64_t nv, const float *vf, uint8_t *mask, double *
  * finished (perimeter, zero-width test) as it is made. */
 typedef struct {
     const float *v;
-    const int32_t *cv, *starts, *sizes, *part;
-    uint8_t *bad, *has_face;
-    int64_t nf, f;      /* the next face to make */
+    const int32_t *cv, *starts, *sizes;
+    uint8_t *zero_width; /* (nf,) out: 1 for a face of zero width */
+    int64_t nv, nf, f;  /* f: the next face to make */
     double *qa, *qv;    /* the queue: areas, 6 x volumes */
     int64_t head, tail; /* queued: head..tail */
     double *fx, *fy, *fz; /* the face's corners' coordinates as float64 */
     double ox, oy, oz, thr;
-    int want_volume;
+    int want_volume, bad_index; /* bad_index: a corner's vertex out of range was met */
     int64_t degenerate;
 } Fans;
 
 /* Face f: its triangles' areas and 6 x volumes about the apex (meshops.six_volume_terms)
  * queued; its area (their sum in order from 0.0, np.bincount's) and perimeter (the
  * corners' edges in order from 0.0); 2 area <= thr * perimeter is of zero width
- * (measure.ZERO_WIDTH); its piece marked as holding a face, and bad when of zero width. */
+ * (measure.ZERO_WIDTH), marked in zero_width. */
 static void make_face(Fans *t, int64_t f) {
     int64_t s = t->starts[f], k = t->sizes[f];
     const int32_t *cv = t->cv + s;
     double *X = t->fx, *Y = t->fy, *Z = t->fz, fa = 0.0;
     for (int64_t i = 0; i < k; i++) {
-        const float *p = t->v + 3 * (int64_t)cv[i];
+        int64_t a = cv[i];
+        if (a < 0 || a >= t->nv) t->bad_index = 1, a = 0; /* read nothing out of range */
+        const float *p = t->v + 3 * a;
         X[i] = (double)p[0], Y[i] = (double)p[1], Z[i] = (double)p[2];
     }
     /* The perimeter is at most twice the corners' distances from the first corner (each
@@ -531,8 +533,7 @@ static void make_face(Fans *t, int64_t f) {
         l1 += (fabs(ux) + fabs(uy)) + fabs(uz);
         t->tail += k - 2;
     }
-    int32_t p = t->part[cv[0]];
-    t->has_face[p] = 1;
+    t->zero_width[f] = 0;
     if (k >= 3 && 2.0 * fa > t->thr * (2.0 * l1 * (1.0 + 0x1p-20))) return;
     double perimeter = 0.0;
     for (int64_t i = 0; i < k; i++) {
@@ -548,7 +549,7 @@ static void make_face(Fans *t, int64_t f) {
     }
     if (2.0 * fa <= t->thr * perimeter) {
         t->degenerate++;
-        t->bad[p] = 1;
+        t->zero_width[f] = 1;
     }
 }
 
@@ -595,42 +596,58 @@ static void pairwise(Fans *t, int64_t n, double *sa, double *sv) {
     }
 }
 
-/* Geometry of the faces (layout checked by bp_mesh_topology first): sums[0] the area
- * (np.sum of the fan triangles' areas), sums[1] 6 x the volume about apex (np.sum of
- * six_volume_terms; 0.0 unless want_volume); counts[0] the triangles, counts[1] the faces of
- * zero width (2 area <= thr * perimeter, thr = ZERO_WIDTH * extent), counts[2] the closed
- * shells: pieces holding a face, none of it bad. part (nv,) and bad (nv,) from
- * bp_mesh_topology (bad also marked by the caller for coincident vertices within a piece);
- * the degenerate faces' pieces are marked bad here. Returns 0 or BP_NO_MEMORY. */
+/* Geometry of the faces, which may run at the same time as bp_mesh_topology (it reads only
+ * the positions and the faces, and checks their layout itself): sums[0] the area (np.sum of the
+ * fan triangles' areas), sums[1] 6 x the volume about apex (np.sum of six_volume_terms; 0.0
+ * unless want_volume); counts[0] the triangles, counts[1] the faces of zero width (2 area <=
+ * thr * perimeter, thr = ZERO_WIDTH * extent), each marked 1 in zero_width (nf,), the others
+ * 0. Returns 0, or BP_BAD_INPUT for a layout bp_mesh_topology declines (nothing out of
+ * range read), or BP_NO_MEMORY. */
 int64_t bp_mesh_geometry(int64_t nv, const float *vf, int64_t nf, const int32_t *starts,
-                         const int32_t *sizes, const int32_t *cv, const int32_t *part,
-                         uint8_t *bad, const double *apex, double thr, int64_t want_volume,
-                         double *sums, int64_t *counts) {
-    int64_t ntri = 0, widest = 0;
+                         const int32_t *sizes, int64_t nc, const int32_t *cv,
+                         const double *apex, double thr, int64_t want_volume, double *sums,
+                         int64_t *counts, uint8_t *zero_width) {
+    if (nv < 0 || nf < 0 || nc < 0 || (nf && !nv)) return BP_BAD_INPUT;
+    int64_t ntri = 0, widest = 0, run = 0;
     for (int64_t f = 0; f < nf; f++) {
+        if (sizes[f] < 1 || starts[f] != run || run + sizes[f] > nc) return BP_BAD_INPUT;
+        run += sizes[f];
         ntri += sizes[f] > 2 ? sizes[f] - 2 : 0;
         if (sizes[f] > widest) widest = sizes[f];
     }
-    uint8_t *has_face = big((size_t)nv + 1, 1);
+    if (run != nc) return BP_BAD_INPUT;
     double *queue = malloc((size_t)(2 * (128 + widest) + 3 * widest) * sizeof(double));
-    if (!has_face || !queue) {
-        free(has_face), free(queue);
-        return BP_NO_MEMORY;
-    }
+    if (!queue) return BP_NO_MEMORY;
     double *qa = queue, *qv = qa + 128 + widest, *fx = qv + 128 + widest;
-    Fans t = {vf, cv, starts, sizes, part, bad, has_face, nf, 0, qa, qv, 0, 0,
+    Fans t = {vf, cv, starts, sizes, zero_width, nv, nf, 0, qa, qv, 0, 0,
               fx, fx + widest, fx + 2 * widest, apex[0], apex[1], apex[2], thr,
-              want_volume != 0, 0};
+              want_volume != 0, 0, 0};
     double area = 0.0, six_volume = 0.0;
     pairwise(&t, ntri, &area, &six_volume);
     while (t.f < nf) make_face(&t, t.f++); /* faces after the last triangle's */
-    int64_t shells = 0;
-    for (int64_t v = 0; v < nv; v++) shells += has_face[v] && !bad[v];
-    free(has_face), free(queue);
+    free(queue);
     sums[0] = 0.0 + area; /* np.add.reduce starts from its identity */
     sums[1] = 0.0 + six_volume;
     counts[0] = ntri;
     counts[1] = t.degenerate;
-    counts[2] = shells;
-    return 0;
+    return t.bad_index ? BP_BAD_INPUT : 0;
+}
+
+/* The closed shells: pieces holding a face, none of it bad. part (nv,) and bad (nv,) from
+ * bp_mesh_topology (bad also marked by the caller for coincident vertices within a piece);
+ * the pieces of the faces marked in zero_width (bp_mesh_geometry) are marked bad here.
+ * Returns the count, or BP_NO_MEMORY. */
+int64_t bp_mesh_shells(int64_t nv, int64_t nf, const int32_t *starts, const int32_t *cv,
+                       const int32_t *part, const uint8_t *zero_width, uint8_t *bad) {
+    uint8_t *has_face = big((size_t)nv + 1, 1);
+    if (!has_face) return BP_NO_MEMORY;
+    for (int64_t f = 0; f < nf; f++) {
+        int32_t p = part[cv[starts[f]]];
+        has_face[p] = 1;
+        if (zero_width[f]) bad[p] = 1;
+    }
+    int64_t shells = 0;
+    for (int64_t v = 0; v < nv; v++) shells += has_face[v] && !bad[v];
+    free(has_face);
+    return shells;
 }
