@@ -10,6 +10,8 @@ from __future__ import annotations
 import ctypes
 import json
 import time
+from collections.abc import Iterator
+from contextlib import contextmanager
 from typing import Any
 
 import bpy
@@ -171,39 +173,62 @@ def read_mesh(obj: bpy.types.Object, world: bool = True, evaluated: bool = True)
         finally:
             eval_obj.to_mesh_clear()
         matrix = obj.matrix_world
-    if world and len(arrays.vertices):
-        m = np.array(matrix, dtype=np.float64)
-        if not np.allclose(m, np.eye(4)):
-            v = arrays.vertices.astype(np.float64) @ m[:3, :3].T + m[:3, 3]
-            arrays.vertices = v.astype(np.float32)
+    return _in_world(arrays, matrix) if world else arrays
+
+
+@contextmanager
+def mesh_view(obj: bpy.types.Object) -> Iterator[MeshArrays]:
+    """read_mesh(obj) (evaluated, world space) without its copies, for measuring at once:
+    the arrays are read-only views of Blender's own (mesh_arrays' view), valid only inside
+    the block, during which nothing may change or free the mesh. At 640k vertices the copies
+    cost ~12 ms of first-touch page faults, a third of the counting (benchmarks/RESULTS.md)."""
+    eval_obj = None
+    if _as_stored(obj):
+        me, matrix = obj.data, obj.matrix_basis  # (read_mesh's reasons)
+    else:
+        eval_obj = obj.evaluated_get(bpy.context.evaluated_depsgraph_get())
+        me, matrix = eval_obj.to_mesh(), obj.matrix_world
+    try:
+        yield _in_world(mesh_arrays(me, view=True), matrix)
+    finally:
+        if eval_obj is not None:
+            eval_obj.to_mesh_clear()
+
+
+def _in_world(arrays: MeshArrays, matrix: Any) -> MeshArrays:
+    """arrays with their vertices moved by matrix (4x4; new float32 positions unless it is
+    the identity)."""
+    m = np.array(matrix, dtype=np.float64)
+    if len(arrays.vertices) and not np.allclose(m, np.eye(4)):
+        v = arrays.vertices.astype(np.float64) @ m[:3, :3].T + m[:3, 3]
+        arrays.vertices = v.astype(np.float32)
     return arrays
 
 
-def mesh_arrays(me: bpy.types.Mesh) -> MeshArrays:
-    """A Blender mesh datablock as MeshArrays (loose edges included in `edges`)."""
+def mesh_arrays(me: bpy.types.Mesh, view: bool = False) -> MeshArrays:
+    """A Blender mesh datablock as MeshArrays (loose edges included in `edges`). view: each
+    array a read-only view of the mesh's own block where its layout checks (_block), valid
+    only while the mesh stays as it is; else (and for any array that does not check) copies.
+    Only face_sizes is always new."""
+    a = me.attributes
     nv, nc, nf, ne = len(me.vertices), len(me.loops), len(me.polygons), len(me.edges)
-    verts = np.empty(nv * 3, np.float32)
-    if nv:
-        me.attributes["position"].data.foreach_get("vector", verts)
-    corner = np.empty(nc, np.int32)
-    starts = np.empty(nf, np.int32)
-    sizes = np.empty(0, np.int32)
+    verts = _values(a["position"].data if nv else None, nv, 3, np.float32, "vector", view)
+    corner = _values(a[".corner_vert"].data if nf else None, nc, 1, np.int32, "value", view)
+    # Face offsets: MeshPolygon items are views into the mesh's offsets array; foreach_get of
+    # loop_start costs 25 ms at 640k faces, the block's copy 0.3 ms (Blender 5.2).
+    starts = _values(me.polygons if nf else None, nf, 1, np.int32, "loop_start", view)
+    sizes = np.empty(nf, np.int32)
     if nf:
-        me.attributes[".corner_vert"].data.foreach_get("value", corner)
-        _read_face_starts(me, starts)
-        # Faces are stored as offsets: each size is the next start minus its own (reading
-        # loop_total costs 19-32 ms at 320k faces, this ~1 ms).
-        sizes = np.diff(starts, append=np.int32(nc)).astype(np.int32, copy=False)
-    edges = np.empty(ne * 2, np.int32)
-    if ne:
-        # The edge attribute, not MeshEdge.vertices: the same pairs, 0.8 ms instead of 50-95
-        # ms at 640k edges (Blender 5.0 and 5.2).
-        me.attributes[".edge_verts"].data.foreach_get("value", edges)
+        # Each size is the next start minus its own (loop_total would cost 19-32 ms at 320k).
+        np.subtract(starts[1:], starts[:-1], out=sizes[:-1])
+        sizes[-1] = nc - starts[-1]
+    # The edge attribute, not MeshEdge.vertices: the same pairs, 0.8 ms instead of 50-95 ms
+    # at 640k edges (Blender 5.0 and 5.2).
+    edges = _values(a[".edge_verts"].data if ne else None, ne, 2, np.int32, "value", view)
     mats = None
-    attr = me.attributes.get("material_index")
+    attr = a.get("material_index")
     if attr is not None and nf:
-        mats = np.empty(nf, np.int32)
-        attr.data.foreach_get("value", mats)
+        mats = _values(attr.data, nf, 1, np.int32, "value", view)
     return MeshArrays(
         vertices=verts.reshape(-1, 3),
         corner_verts=corner,
@@ -214,29 +239,42 @@ def mesh_arrays(me: bpy.types.Mesh) -> MeshArrays:
     )
 
 
-def _read_face_starts(me: bpy.types.Mesh, out: np.ndarray) -> None:
-    """Each face's first corner into out (int32, one per face). MeshPolygon items are views
-    into the mesh's face offsets array; where their addresses show one block of int32
-    (_array_base) it is copied at once, checked at both ends against RNA. Else, and where a
-    check fails, foreach_get: 25 ms at 640k faces against 0.3 ms for the copy (Blender 5.2,
-    benchmarks/RESULTS.md)."""
-    nf = len(out)
-    base = _array_base(me.polygons, nf, 4)
-    if base is not None:
-        out[:] = np.ctypeslib.as_array((ctypes.c_int32 * nf).from_address(base))
-        if out[0] == me.polygons[0].loop_start and out[-1] == me.polygons[nf - 1].loop_start:
-            return
-    me.polygons.foreach_get("loop_start", out)
+def _values(items: Any, count: int, width: int, dtype: Any, prop: str, view: bool) -> np.ndarray:
+    """count x width values of an RNA collection's property, flat: the block behind it
+    (_block) as a read-only view when view, else copied from it; foreach_get where it does
+    not check."""
+    if not count:
+        return np.empty(0, dtype)
+    block = _block(items, count, width, dtype, prop)
+    if block is not None:
+        return block if view else block.copy()
+    out = np.empty(count * width, dtype)
+    items.foreach_get(prop, out)
+    return out
+
+
+def _block(items: Any, count: int, width: int, dtype: Any, prop: str) -> np.ndarray | None:
+    """The mesh array an RNA collection shows, as a read-only view of Blender's memory:
+    where its elements lie width x itemsize bytes apart in one block (_array_base: checked at
+    both ends by address, so nothing outside it is read) and the block's first and last
+    elements are what RNA reads there; else None."""
+    item = np.dtype(dtype).itemsize
+    base = _array_base(items, count, width * item)
+    if base is None:
+        return None
+    raw = (ctypes.c_char * (count * width * item)).from_address(base)
+    block = np.frombuffer(raw, dtype)
+    block.flags.writeable = False
+    for i in (0, count - 1):
+        got = np.asarray(getattr(items[i], prop), dtype).ravel()
+        if not np.array_equal(got, block[i * width : (i + 1) * width]):
+            return None
+    return block
 
 
 def world_arrays(me: bpy.types.Mesh, matrix: Any) -> MeshArrays:
     """A mesh datablock's arrays in world space under matrix (4x4)."""
-    arrays = mesh_arrays(me)
-    m = np.array(matrix, dtype=np.float64)
-    if len(arrays.vertices) and not np.allclose(m, np.eye(4)):
-        v = arrays.vertices.astype(np.float64) @ m[:3, :3].T + m[:3, 3]
-        arrays.vertices = v.astype(np.float32)
-    return arrays
+    return _in_world(mesh_arrays(me), matrix)
 
 
 def material_indices(me: bpy.types.Mesh) -> np.ndarray:

@@ -12,7 +12,7 @@ from recipes.measure import mesh_stats
 
 from . import protocol
 from .dispatch import not_found
-from .meshes import get_recipe, read_mesh
+from .meshes import get_recipe, mesh_view
 
 MAX_NAME = 63  # Blender's ID name limit (bytes)
 
@@ -72,7 +72,8 @@ def object_report(obj: bpy.types.Object, with_recipe: bool = False) -> dict[str,
     """Name, type and, for meshes, the statistics of the evaluated mesh in world space."""
     out: dict[str, Any] = {"name": obj.name, "type": obj.type}
     if obj.type == "MESH":
-        out["stats"] = mesh_stats(read_mesh(obj))
+        with mesh_view(obj) as arrays:  # measured in place: no copy of the mesh
+            out["stats"] = mesh_stats(arrays)
         out["materials"] = [m.name if m else None for m in obj.data.materials]
     elif obj.type in {"CURVE", "CURVES", "POINTCLOUD"}:
         out["stats"] = None

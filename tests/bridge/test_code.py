@@ -242,3 +242,33 @@ def test_a_scene_of_many_objects_gives_small_results_and_the_full_list_on_reques
 
     anyio.run(flow)
     assert code_clean.call("scene_info")[0]["count"] == 0
+
+
+def test_reports_measured_in_place_equal_the_copied_read_back(code_clean) -> None:
+    """object_report measures Blender's own arrays in place (meshes.mesh_view); mesh_arrays
+    copies them out. On a moved object with a modifier (the evaluated, world-space path) and
+    on a plain one, the two agree with each other and with mesh_stats run here on the
+    copies."""
+    from recipes.measure import mesh_stats
+    from recipes.mesh import MeshArrays
+
+    spine = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.2], [2.0, 0.5, 0.0], [3.0, 1.0, 0.4]]
+    code_clean.call("build_vessel", {"spine": spine, "radius": 0.2, "name": "Plain"})
+    code_clean.call("build_vessel", {"spine": spine, "radius": 0.2, "name": "Moved"})
+    run(
+        code_clean,
+        "import bpy\no = bpy.data.objects['Moved']\no.location = (1.5, -2.0, 0.25)\n"
+        "o.rotation_euler = (0.3, 0.0, 1.1)\no.modifiers.new('s', 'SUBSURF').levels = 1\n",
+    )
+    for name in ("Plain", "Moved"):
+        info, _ = code_clean.call("object_info", {"name": name})
+        copied, att = code_clean.call("mesh_arrays", {"name": name})
+        mesh = MeshArrays(
+            vertices=att["vertices"], corner_verts=att["corner_verts"],
+            face_starts=att["face_starts"], face_sizes=att["face_sizes"], edges=att["edges"],
+        )  # fmt: skip
+        assert info["stats"] == copied["stats"] == mesh_stats(mesh)
+    plain, _ = code_clean.call("object_info", {"name": "Plain"})
+    moved, _ = code_clean.call("object_info", {"name": "Moved"})
+    assert moved["stats"]["vertices"] > plain["stats"]["vertices"]  # the modifier's mesh
+    assert moved["stats"]["bbox_min"] != plain["stats"]["bbox_min"]  # in world space
