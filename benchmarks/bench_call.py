@@ -4,8 +4,9 @@ with the split of the call.
 In this process (the bpy wheel), each stage of the bridge's build_vessel run apart, best of
 `--repeat`: the contract's validation of the spine; the frames (recipes/frames.py); the
 build (the default Geometry Nodes layout into a mesh object); the read-back of the evaluated
-mesh and its statistics (the report every geometry tool returns); the journal's record and
-flush (change_log.py); the reply's encoding. "In-process build" = frames + build: what
+mesh (views of Blender's arrays, meshes.mesh_view) and its statistics (the report every
+geometry tool returns); the journal's record and flush (change_log.py); the reply's
+encoding. "In-process build" = frames + build: what
 `bench_tube.py` times, and the issue's yardstick (a call over MCP at most 2x of it).
 
 Over MCP: `python -m server serve` as a client launches it, the SDK's stdio client calling
@@ -60,7 +61,7 @@ def in_process(rings: int, repeat: int, out: Path) -> dict[str, float]:
 
     from blender_bridge import change_log, dispatch, protocol
     from blender_bridge.contracts.vessel import BuildVesselArgs
-    from blender_bridge.meshes import mesh_object, read_mesh, tube_mesh
+    from blender_bridge.meshes import mesh_object, mesh_view, tube_mesh
     from blender_bridge.scene import object_report
     from recipes import sections
     from recipes.frames import rotation_minimizing_frames
@@ -92,9 +93,13 @@ def in_process(rings: int, repeat: int, out: Path) -> dict[str, float]:
     t["frames"] = best(lambda: rotation_minimizing_frames(params.spine), repeat)
     t["build"] = best(build, repeat, remove)
     obj = build()
-    t["read back"] = best(lambda: read_mesh(obj), repeat)
-    arrays = read_mesh(obj)
-    t["statistics"] = best(lambda: mesh_stats(arrays), repeat)
+    def view() -> None:
+        with mesh_view(obj):
+            pass
+
+    t["read back"] = best(view, repeat)  # object_report measures the mesh in place
+    with mesh_view(obj) as arrays:
+        t["statistics"] = best(lambda: mesh_stats(arrays), repeat)
     report = object_report(obj)
     out.mkdir(parents=True, exist_ok=True)
     log = change_log.ChangeLog(out / "bench.blend", "bench")

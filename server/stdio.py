@@ -28,6 +28,7 @@ from typing import BinaryIO
 import anyio
 import anyio.lowlevel
 import mcp_types as types
+import pydantic_core
 from mcp.server.mcpserver import MCPServer
 
 # Private SDK helpers, used so that this transport claims and restores fds 0/1 exactly as the
@@ -166,10 +167,20 @@ def refusal(line: OversizedLine, limit: int) -> types.JSONRPCError:
 
 
 def _parse(raw: bytes | bytearray) -> SessionMessage | Exception:
-    """One line within the limit, validated as the SDK's stdio_server does (UTF-8, errors replaced)."""
+    """One line within the limit, validated as the SDK's stdio_server does (UTF-8, errors
+    replaced), into the same message. The JSON is parsed once (pydantic_core.from_json) and
+    the result validated as Python: validate_json of the message union takes 3x longer on a
+    large call (19 ms against 6.3 ms for a 1.3 MB build_vessel call with 20,000 spine
+    points, benchmarks/RESULTS.md). Bytes that do not parse (bad JSON, bad UTF-8) go to
+    validate_json on the decoded text, for the SDK's own answer."""
+    adapter = types.jsonrpc_message_adapter
     try:
-        text = raw.decode("utf-8", errors="replace")
-        return SessionMessage(types.jsonrpc_message_adapter.validate_json(text, by_name=False))
+        try:
+            data = pydantic_core.from_json(raw)
+        except ValueError:
+            text = raw.decode("utf-8", errors="replace")
+            return SessionMessage(adapter.validate_json(text, by_name=False))
+        return SessionMessage(adapter.validate_python(data, by_name=False))
     except Exception as exc:
         return exc
 

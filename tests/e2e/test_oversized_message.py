@@ -26,6 +26,7 @@ from server.stdio import (
     ENV_VAR,
     LineSplitter,
     OversizedLine,
+    _parse,
     stdio_server,
 )
 
@@ -112,6 +113,73 @@ def test_the_transport_refuses_a_long_line_and_parses_the_rest_as_the_sdk_does()
     msg = lines[0]["error"]["message"]
     assert str(len(long) - 1) in msg and "64" in msg and ENV_VAR in msg
     assert lines[1] == {"jsonrpc": "2.0", "id": 2, "result": {}}
+
+
+LINES = [
+    json.dumps(m).encode()
+    for m in [
+        {
+            "jsonrpc": "2.0",
+            "id": 1,
+            "method": "initialize",
+            "params": {
+                "protocolVersion": "2025-06-18",
+                "capabilities": {},
+                "clientInfo": {"name": "c", "version": "1"},
+            },
+        },
+        {"jsonrpc": "2.0", "method": "notifications/initialized"},
+        {
+            "jsonrpc": "2.0",
+            "id": "a",
+            "method": "tools/call",
+            "params": {
+                "name": "build_vessel",
+                "arguments": {
+                    "spine": [
+                        [0, 0, 0],
+                        [1, 2.5, 1e300],
+                        [0.1, -0.0, 5e-324],
+                        [0.1 + 0.2, 1.7976931348623157e308, -2.2250738585072014e-308],
+                    ],
+                    "name": "\u00dcn\u2603",
+                    "x": None,
+                    "big": 10**30,
+                    "t": True,
+                },
+            },
+        },
+        {"jsonrpc": "2.0", "id": 3, "result": {"content": []}},
+        {"jsonrpc": "2.0", "id": 4, "error": {"code": -32600, "message": "m"}},
+        {"jsonrpc": "2.0", "id": 2.0, "method": "ping"},
+        {"jsonrpc": "1.0", "id": 2, "method": "ping"},
+        {"id": 2, "method": "ping"},
+        [1, 2],
+    ]
+] + [
+    b'{"jsonrpc": "2.0", "id": 1, "method": "ping"',
+    b"\xff\xfe{}",
+    b'{"jsonrpc":"2.0","id":1,"method":"tools/call","params":{"name":"\xff"}}',
+    b"",
+    b"not json",
+    b'{"jsonrpc":"2.0","id":1,"method":"ping"} ',
+]
+
+
+@pytest.mark.parametrize("line", LINES)
+def test_a_line_parses_to_what_the_sdks_validate_json_gives(line: bytes) -> None:
+    """_parse reads the JSON once and validates it as Python (its docstring says why): the
+    same message, or an error where validate_json of the decoded text errs."""
+    adapter = types.jsonrpc_message_adapter
+    got = _parse(line)
+    try:
+        want = adapter.validate_json(line.decode("utf-8", errors="replace"), by_name=False)
+    except Exception as exc:
+        assert isinstance(got, Exception) and type(got) is type(exc)
+        return
+    assert isinstance(got, SessionMessage)
+    assert type(got.message) is type(want)
+    assert repr(got.message.model_dump()) == repr(want.model_dump())  # floats to the bit
 
 
 # ---- the real server -------------------------------------------------------------------------
