@@ -47,15 +47,16 @@ def best(fn: Callable[[], object], repeat: int) -> float:
 
 
 def best_wall_cpu(fn: Callable[[], object], repeat: int) -> tuple[float, float]:
-    """The best wall time of repeat calls and the best CPU time of this thread: on a
+    """The best wall time of repeat calls and their best CPU time, this process's (every
+    thread: the kernels' work on the worker thread beside the topology counts too): on a
     machine shared with other work the CPU time shows the call's own work (the wall time
-    also the time other processes had the core)."""
+    also the time other processes had the cores). CPU above wall: work ran side by side."""
     wall, cpu = [], []
     for _ in range(repeat):
-        t0, c0 = time.perf_counter(), time.thread_time()
+        t0, c0 = time.perf_counter(), time.process_time()
         fn()
         wall.append(time.perf_counter() - t0)
-        cpu.append(time.thread_time() - c0)
+        cpu.append(time.process_time() - c0)
     return min(wall), min(cpu)
 
 
