@@ -93,6 +93,7 @@ def in_process(rings: int, repeat: int, out: Path) -> dict[str, float]:
     t["frames"] = best(lambda: rotation_minimizing_frames(params.spine), repeat)
     t["build"] = best(build, repeat, remove)
     obj = build()
+
     def view() -> None:
         with mesh_view(obj):
             pass
