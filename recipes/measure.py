@@ -439,7 +439,8 @@ def _native_stats(
     later = aside.soon(positions_and_geometry, aside=nv >= _ASIDE)
     part = np.empty(nv, i32)  # each vertex's piece (its smallest vertex)
     bad = np.empty(nv, u8)  # pieces that are not closed shells
-    topo = np.zeros(8, np.int64)
+    topo = np.zeros(9, np.int64)
+    topo[8] = -1  # (a library that predates the ninth result leaves it: bp_mesh_shells)
     status = topology(
         nv, nf, ptr(starts, i32), ptr(sizes, i32), nc, ptr(cv, i32), nw, ptr(wire, i32),
         int(general_only), ptr(part, i32), ptr(bad, u8), ptr(topo, np.int64),
@@ -448,7 +449,7 @@ def _native_stats(
     if status < 0 or coincident < 0 or geometry_status < 0:
         return None
     n_face_edges, boundary, non_manifold_e, inconsistent, nm_vertices, n_wire, loose, n_parts = (
-        int(x) for x in topo
+        int(x) for x in topo[:8]
     )
     topo_manifold = nf > 0 and non_manifold_e == 0 and nm_vertices == 0 and inconsistent == 0
     topo_closed = bool(topo_manifold and boundary == 0)
@@ -459,15 +460,17 @@ def _native_stats(
         twin_v = twin.view(bool)
         own_twin, _ = coincident_vertices(vf[twin_v], part[twin_v])
         bad[part[twin_v][own_twin]] = 1
-    closed_shells = int(
-        shells_of(nv, nf, ptr(starts, i32), ptr(cv, i32), ptr(part, i32), ptr(zero_width, u8),
-                  ptr(bad, u8))
-    )  # fmt: skip
-    if closed_shells < 0:
-        return None
+    n_tri, degenerate = (int(x) for x in counts)
+    closed_shells = int(topo[8])  # right unless a piece has a zero-width face or twins
+    if degenerate or (coincident and nf) or closed_shells < 0:
+        closed_shells = int(
+            shells_of(nv, nf, ptr(starts, i32), ptr(cv, i32), ptr(part, i32),
+                      ptr(zero_width, u8), ptr(bad, u8))
+        )  # fmt: skip
+        if closed_shells < 0:
+            return None
     lo, hi = box[0:3], box[3:6]
     dims = hi - lo  # np.ptp's subtraction
-    n_tri, degenerate = (int(x) for x in counts)
 
     is_manifold = bool(topo_manifold and coincident == 0)
     zeros = [0.0, 0.0, 0.0]

@@ -227,6 +227,33 @@ def test_the_kernels_equal_numpy_on_nasty_meshes(name: str, volume_always: bool)
     _check(NASTY[name], volume_always, reference="nan" not in name and "inf" not in name)
 
 
+@pytest.mark.parametrize("name", sorted(CASES) + sorted(NASTY))
+def test_the_topologys_own_shell_count_is_bp_mesh_shells_without_zero_width_faces(
+    name: str,
+) -> None:
+    """bp_mesh_topology's ninth result (the pieces with a face and no bad edge) is what
+    bp_mesh_shells counts from the same pieces when no face is of zero width: _native_stats
+    takes it where no face is of zero width and no vertices coincide."""
+    mesh = CASES.get(name) or NASTY[name]
+    P, I64 = native.P, native.I64
+    topology = native.function("bp_mesh_topology", I64, I64, I64, P, P, I64, P, I64, P, I64,
+                               P, P, P)  # fmt: skip
+    shells = native.function("bp_mesh_shells", I64, I64, I64, P, P, P, P, P)
+    nv, nf = len(mesh.vertices), len(mesh.face_sizes)
+    part, bad, out = np.empty(nv, np.int32), np.empty(nv, np.uint8), np.zeros(9, np.int64)
+    status = topology(
+        nv, nf, mesh.face_starts.ctypes.data, mesh.face_sizes.ctypes.data,
+        len(mesh.corner_verts), mesh.corner_verts.ctypes.data, len(mesh.edges),
+        mesh.edges.ctypes.data, 0, part.ctypes.data, bad.ctypes.data, out.ctypes.data,
+    )  # fmt: skip
+    if status < 0:  # a layout the kernels decline (the numpy path answers)
+        return
+    none = np.zeros(nf, np.uint8)
+    got = shells(nv, nf, mesh.face_starts.ctypes.data, mesh.corner_verts.ctypes.data,
+                 part.ctypes.data, none.ctypes.data, bad.ctypes.data)  # fmt: skip
+    assert out[8] == got
+
+
 def test_the_nasty_meshes_are_what_they_say() -> None:
     s = {k: measure.mesh_stats(m) for k, m in NASTY.items()}
     assert s["bowtie_closed"]["non_manifold_vertices"] == 1

@@ -235,9 +235,12 @@ static int face_edge(const int32_t *ehi, int64_t s, int64_t e, int32_t hi) {
  *
  * general_only: skip the closed-vertex fast case (tests compare the two).
  * part (nv,) out: each vertex's piece, named by its smallest vertex; bad (nv,) out: 1 for a
- * piece with an edge not used exactly twice once each way. out (8,): face edges, boundary,
+ * piece with an edge not used exactly twice once each way. out (9,): face edges, boundary,
  * non-manifold and inconsistent edges, non-manifold vertices, wire edges, loose vertices,
- * pieces (with a vertex on an edge). Returns 0, or a negative status (module notes). */
+ * pieces (with a vertex on an edge), and the pieces holding a face none of whose edges is
+ * bad: the closed shells where no face is of zero width and no vertices coincide within a
+ * piece (else bp_mesh_shells counts them after both are known). Returns 0, or a negative
+ * status (module notes). */
 int64_t bp_mesh_topology(int64_t nv, int64_t nf, const int32_t *starts, const int32_t *sizes,
                          int64_t nc, const int32_t *cv, int64_t nw, const int32_t *edges,
                          int64_t general_only, int32_t *part, uint8_t *bad, int64_t *out) {
@@ -351,15 +354,20 @@ int64_t bp_mesh_topology(int64_t nv, int64_t nf, const int32_t *starts, const in
         uf_union(part, lo, hi);
     }
 
-    int64_t n_used = 0, n_parts = 0;
+    /* A root r <= v is marked (bit 2 of used) as holding a face after its own turn, when a
+     * vertex of its piece has corners: every face's vertices are in one piece. */
+    int64_t n_used = 0, n_parts = 0, shells = 0;
     memset(bad, 0, (size_t)nv);
     for (int64_t v = 0; v < nv; v++) {
         int32_t r = uf_find(part, (int32_t)v);
+        int used = t.used[v] & 1;
         part[v] = r;
-        n_used += t.used[v];
-        n_parts += t.used[v] && r == v;
+        n_used += used;
+        n_parts += used && r == v;
         if (t.bad_v[v]) bad[r] = 1;
+        if (bucket[v] > (v ? bucket[v - 1] : 0)) t.used[r] |= 2;
     }
+    for (int64_t v = 0; v < nv; v++) shells += part[v] == v && (t.used[v] & 2) && !bad[v];
     out[0] = t.ne;
     out[1] = t.boundary;
     out[2] = t.nm_edges;
@@ -368,6 +376,7 @@ int64_t bp_mesh_topology(int64_t nv, int64_t nf, const int32_t *starts, const in
     out[5] = t.wire;
     out[6] = nv - n_used;
     out[7] = n_parts;
+    out[8] = shells;
 done:
     free(bucket), free(flags), free(ent), free(scratch), free(loose_edges), free(estart), free(ehi);
     return status;
