@@ -389,7 +389,9 @@ def _native_stats(
     (recipes/aside.py) while the topology runs here: they read only the positions and the
     faces. The geometry cannot wait for the topology's verdict, so it takes the apex a
     closed mesh takes (the vertices' mean); an open mesh asked for its volume
-    (volume_always) has its geometry run again about the origin."""
+    (volume_always) has its geometry run again about the origin. The closed shells come
+    from the topology's last pass, or from bp_mesh_shells once the zero-width faces and the
+    coincident vertices are known, where there are any."""
     P, I64, F64 = native.P, native.I64, native.F64
     topology = native.function(
         "bp_mesh_topology", I64, I64, I64, P, P, I64, P, I64, P, I64, P, P, P
@@ -434,7 +436,8 @@ def _native_stats(
         coincident = int(positions(nv, ptr(vf, f32), ptr(twin, u8), ptr(box, f64)))
         if coincident < 0:
             return coincident, 0
-        return coincident, run_geometry(box[6:9] / nv if nv else np.zeros(3))
+        apex = box[6:9] / nv if nv else np.zeros(3)  # v.mean(axis=0)'s division
+        return coincident, run_geometry(apex)
 
     later = aside.soon(positions_and_geometry, aside=nv >= _ASIDE)
     part = np.empty(nv, i32)  # each vertex's piece (its smallest vertex)
