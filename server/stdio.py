@@ -169,7 +169,8 @@ def refusal(line: OversizedLine, limit: int) -> types.JSONRPCError:
 def _parse(raw: bytes | bytearray) -> SessionMessage | Exception:
     """One line within the limit, validated as the SDK's stdio_server does (UTF-8, errors
     replaced), into the same message. The JSON is parsed once (pydantic_core.from_json) and
-    the result validated as Python: validate_json of the message union takes 3x longer on a
+    the result validated as Python, as the SDK's streamable HTTP transport parses a request
+    body: validate_json of the message union takes 3x longer on a
     large call (19 ms against 6.3 ms for a 1.3 MB build_vessel call with 20,000 spine
     points, benchmarks/RESULTS.md). Bytes that do not parse (bad JSON, bad UTF-8) go to
     validate_json on the decoded text, for the SDK's own answer."""
