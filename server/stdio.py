@@ -41,15 +41,37 @@ from mcp.shared._context_streams import (
 )
 from mcp.shared.message import SessionMessage
 
+try:
+    import fcntl
+except ImportError:  # Windows
+    fcntl = None  # type: ignore[assignment]
+
 log = logging.getLogger(__name__)
 
 ENV_VAR = "BP_MAX_MESSAGE_BYTES"
 DEFAULT_MAX_MESSAGE_BYTES = 64 * 1024 * 1024
-CHUNK_BYTES = 64 * 1024
+CHUNK_BYTES = 1024 * 1024
+"""The most one read takes (one worker-thread hop each); the pipe is widened to match."""
+PIPE_BYTES = 1024 * 1024
 ID_SCAN_BYTES = 4096
 """How much of an oversized line is kept to look for its request id."""
 
 _ID_RE = re.compile(rb'"id"\s*:\s*(-?\d+|"(?:[^"\\]|\\.)*")')
+
+
+def widen_pipe(file: BinaryIO, size: int = PIPE_BYTES) -> None:
+    """Ask for a pipe buffer of size bytes (Linux F_SETPIPE_SZ, at most
+    /proc/sys/fs/pipe-max-size, 1 MiB by default), best effort: a large call then crosses in
+    a few reads instead of one per 64 KiB (Linux's default) with a context switch between
+    the client and the server at each. Nothing happens where the file is no pipe or the
+    system refuses."""
+    op = getattr(fcntl, "F_SETPIPE_SZ", None) if fcntl is not None else None
+    if op is None:
+        return
+    try:
+        fcntl.fcntl(file.fileno(), op, size)
+    except (OSError, ValueError, AttributeError):
+        pass
 
 
 def max_message_bytes_from_env() -> int:
@@ -208,6 +230,7 @@ async def stdio_server(
         if stdout is None:
             stdout, restore_stdout = _claim_fd(1, sys.stdout, "wb", _open_stdout_diversion)
         in_file, out_file = stdin, stdout
+        widen_pipe(in_file)
         read_chunk = getattr(in_file, "read1", in_file.read)
 
         read_stream_writer, read_stream = create_context_streams[SessionMessage | Exception](0)

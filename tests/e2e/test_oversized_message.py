@@ -28,6 +28,7 @@ from server.stdio import (
     OversizedLine,
     _parse,
     stdio_server,
+    widen_pipe,
 )
 
 # ---- the line splitter -----------------------------------------------------------------------
@@ -180,6 +181,20 @@ def test_a_line_parses_to_what_the_sdks_validate_json_gives(line: bytes) -> None
     assert isinstance(got, SessionMessage)
     assert type(got.message) is type(want)
     assert repr(got.message.model_dump()) == repr(want.model_dump())  # floats to the bit
+
+
+@pytest.mark.skipif(not hasattr(__import__("fcntl"), "F_GETPIPE_SZ"), reason="Linux pipes")
+def test_the_servers_stdin_pipe_is_widened_to_a_mebibyte_where_linux_allows() -> None:
+    import fcntl
+
+    if int(Path("/proc/sys/fs/pipe-max-size").read_text()) < 1 << 20:
+        pytest.skip("this system caps pipes below 1 MiB")
+    r, w = os.pipe()
+    with os.fdopen(r, "rb") as reader, os.fdopen(w, "wb"):
+        widen_pipe(reader)
+        assert fcntl.fcntl(reader.fileno(), fcntl.F_GETPIPE_SZ) == 1 << 20
+    with open(os.devnull, "rb") as not_a_pipe:
+        widen_pipe(not_a_pipe)  # nothing happens, nothing raised
 
 
 # ---- the real server -------------------------------------------------------------------------
