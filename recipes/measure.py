@@ -51,8 +51,10 @@ def _components(n_nodes: int, a: np.ndarray, b: np.ndarray) -> tuple[int, np.nda
 ZERO_WIDTH = 1e-7
 
 #: From this many vertices the kernels' positions and geometry run beside their topology
-#: (_native_stats): below it a thread hand-off costs more than it saves.
-_ASIDE = 20_000
+#: (_native_stats): below it the thread hand-off costs what it saves (capped tubes, medians on
+#: this project's 2-core machine: 1,920 vertices 0.23 ms either way; 4,800 vertices 0.45 ms
+#: inline, 0.35 ms beside; 64,000 vertices 5.2 ms, 3.0 ms).
+_ASIDE = 4_000
 
 #: Odd 64-bit multiplier (the golden ratio's) that mixes z into the (x, y) key.
 _MIX = np.uint64(0x9E3779B97F4A7C15)
