@@ -24,7 +24,7 @@ from typing import Any
 import numpy as np
 from scipy.spatial import cKDTree
 
-from . import checks
+from . import checks, native
 from .errors import InvalidInput
 
 _EPS = np.finfo(np.float64).eps / 2.0  # 2**-53, Shewchuk's epsilon
@@ -119,12 +119,17 @@ def project_to_plane(points: Any, normal: Any = None) -> np.ndarray:
 
 
 def polyline_self_intersections(points: Any, closed: bool = True, normal: Any = None) -> np.ndarray:
-    """Pairs of segments of a polyline that intersect (exact), as (k, 2) int64, i < j.
+    """Pairs of segments of a polyline that intersect (exact), as (k, 2) int64, i < j, in
+    lexicographic order.
 
     points: (m, 2) or (m, 3) (3D points are projected on their plane, or on the plane with the
     given normal). Segment i runs from points[i] to points[i + 1] (and m-1 -> 0 when closed).
     Neighbouring segments share a vertex, which is not counted; they are reported only when
     they fold back over each other (collinear overlap).
+
+    The compiled kernel (recipes/native/src/intersect.c) finds the pairs whose boxes overlap
+    and decides those its float filter is sure of; the rest, and every pair where the library
+    is not built, are decided here exactly. The answer is the same set either way.
     """
     arr = np.asarray(points, dtype=np.float64)
     if arr.ndim != 2 or arr.shape[1] not in (2, 3):
@@ -137,14 +142,26 @@ def polyline_self_intersections(points: Any, closed: bool = True, normal: Any = 
     i0 = np.arange(nseg)
     i1 = (i0 + 1) % m
     a, b = P[i0], P[i1]
-    length = np.linalg.norm(b - a, axis=1)
     if nseg < 2:
         return np.zeros((0, 2), np.int64)
+    found = _native_crossings(P, closed)
+    if found is not None:
+        sure, unsure = found
+        pairs = np.concatenate([sure, unsure[_pairs_meet(a, b, unsure, closed)]])
+        return _lexicographic(pairs)
+    length = np.linalg.norm(b - a, axis=1)
     r = float(length.max()) * (1.0 + 1e-9) + 1e-300
     pairs = cKDTree((a + b) / 2.0).query_pairs(r, output_type="ndarray").astype(np.int64)
     if len(pairs) == 0:
         return np.zeros((0, 2), np.int64)
     pairs = np.sort(pairs, axis=1)
+    return _lexicographic(pairs[_pairs_meet(a, b, pairs, closed)])
+
+
+def _pairs_meet(a: np.ndarray, b: np.ndarray, pairs: np.ndarray, closed: bool) -> np.ndarray:
+    """For segment pairs (k, 2), i < j, of segments a[s] -> b[s]: whether each meets (exact):
+    neighbours only when they fold back over each other, others when they touch or cross."""
+    nseg = len(a)
     i, j = pairs[:, 0], pairs[:, 1]
     adjacent = (j == i + 1) | (closed & (i == 0) & (j == nseg - 1))
     hit = np.zeros(len(pairs), bool)
@@ -161,4 +178,34 @@ def polyline_self_intersections(points: Any, closed: bool = True, normal: Any = 
         col = orient2d(A, B, C) == 0
         fold = col & (_on_box(B, A, C) | _on_box(B, C, A)) & ~np.all(C == B, axis=1)
         hit[adjacent] = fold
-    return pairs[hit]
+    return hit
+
+
+def _lexicographic(pairs: np.ndarray) -> np.ndarray:
+    """pairs (k, 2) int64 in lexicographic order."""
+    pairs = pairs.reshape(-1, 2).astype(np.int64, copy=False)
+    return pairs[np.lexsort((pairs[:, 1], pairs[:, 0]))]
+
+
+def _native_crossings(P: np.ndarray, closed: bool) -> tuple[np.ndarray, np.ndarray] | None:
+    """(pairs that certainly meet, pairs left to decide) by bp_polyline_crossings from 2D
+    points P (m, 2), or None without the library."""
+    I64, ptr = native.I64, native.P
+    fn = native.function("bp_polyline_crossings", I64, ptr, I64, I64, ptr, I64, ptr, I64, ptr)
+    if fn is None:
+        return None
+    pts = np.ascontiguousarray(P, dtype=np.float64)
+    room = [64, 64]
+    while True:
+        sure, unsure = np.empty((room[0], 2), np.int64), np.empty((room[1], 2), np.int64)
+        counts = np.zeros(2, np.int64)
+        status = fn(
+            native.ptr(pts, np.float64), len(pts), int(closed), native.ptr(sure, np.int64),
+            room[0], native.ptr(unsure, np.int64), room[1], native.ptr(counts, np.int64),
+        )  # fmt: skip
+        if status < 0:
+            return None
+        got = [int(counts[0]), int(counts[1])]
+        if got[0] <= room[0] and got[1] <= room[1]:
+            return sure[: got[0]], unsure[: got[1]]
+        room = [max(room[0], got[0]), max(room[1], got[1])]
