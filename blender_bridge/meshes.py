@@ -181,7 +181,8 @@ def mesh_view(obj: bpy.types.Object) -> Iterator[MeshArrays]:
     """read_mesh(obj) (evaluated, world space) without its copies, for measuring at once:
     the arrays are read-only views of Blender's own (mesh_arrays' view), valid only inside
     the block, during which nothing may change or free the mesh. At 640k vertices the copies
-    cost ~12 ms of first-touch page faults, a third of the counting (benchmarks/RESULTS.md)."""
+    cost 4-34 ms of first-touch page faults, against 0.3 ms for the views
+    (benchmarks/RESULTS.md, docs/facts.md)."""
     eval_obj = None
     if _as_stored(obj):
         me, matrix = obj.data, obj.matrix_basis  # (read_mesh's reasons)
