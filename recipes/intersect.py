@@ -139,16 +139,15 @@ def polyline_self_intersections(points: Any, closed: bool = True, normal: Any = 
         P = project_to_plane(P, normal)
     m = len(P)
     nseg = m if closed else m - 1
-    i0 = np.arange(nseg)
-    i1 = (i0 + 1) % m
-    a, b = P[i0], P[i1]
     if nseg < 2:
         return np.zeros((0, 2), np.int64)
+    a, b = P[:nseg], np.roll(P, -1, axis=0)[:nseg]  # segment s: a[s] -> b[s]
     found = _native_crossings(P, closed)
     if found is not None:
         sure, unsure = found
-        pairs = np.concatenate([sure, unsure[_pairs_meet(a, b, unsure, closed)]])
-        return _lexicographic(pairs)
+        if len(unsure):
+            sure = np.concatenate([sure, unsure[_pairs_meet(a, b, unsure, closed)]])
+        return _lexicographic(sure)
     length = np.linalg.norm(b - a, axis=1)
     r = float(length.max()) * (1.0 + 1e-9) + 1e-300
     pairs = cKDTree((a + b) / 2.0).query_pairs(r, output_type="ndarray").astype(np.int64)

@@ -22,6 +22,7 @@
  */
 #include <stdint.h>
 #include <stdlib.h>
+#include <string.h>
 
 #define BP_NO_MEMORY (-2)
 
@@ -41,16 +42,45 @@ static int orient(const double *a, const double *b, const double *c) {
     return 0;
 }
 
+/* A segment's box, kept in the sweep's order so that the scan reads memory in order. */
 typedef struct {
-    double lo; /* the box's lower x */
+    double xlo, xhi, ylo, yhi;
     int64_t s;
-} Start;
+} Box;
 
-static int by_lower_x(const void *x, const void *y) {
-    const Start *a = (const Start *)x, *b = (const Start *)y;
-    if (a->lo < b->lo) return -1;
-    if (a->lo > b->lo) return 1;
-    return (a->s > b->s) - (a->s < b->s);
+/* A finite double's bits as an unsigned key in the same order (negatives flipped; -0.0 just
+ * before 0.0, which compare equal: any order of equal values serves the sweep). */
+static uint64_t order_key(double x) {
+    uint64_t u;
+    memcpy(&u, &x, sizeof u);
+    return (u >> 63) ? ~u : u | 0x8000000000000000ull;
+}
+
+/* The segments' indices by their boxes' lower x (key, index pairs; LSD radix sort, a byte a
+ * pass, passes where every key has the same byte skipped). Returns 0 or BP_NO_MEMORY. */
+static int sort_by_key(uint64_t *key, int64_t *idx, int64_t n) {
+    uint64_t *k2 = malloc((size_t)n * sizeof(uint64_t));
+    int64_t *i2 = malloc((size_t)n * sizeof(int64_t));
+    if (!k2 || !i2) {
+        free(k2), free(i2);
+        return BP_NO_MEMORY;
+    }
+    for (int shift = 0; shift < 64; shift += 8) {
+        int64_t count[257] = {0};
+        for (int64_t j = 0; j < n; j++) count[((key[j] >> shift) & 255) + 1]++;
+        int one = 0;
+        for (int d = 1; d <= 256; d++) one |= count[d] == n;
+        if (one) continue; /* every key has this byte */
+        for (int d = 0; d < 256; d++) count[d + 1] += count[d];
+        for (int64_t j = 0; j < n; j++) {
+            int64_t at = count[(key[j] >> shift) & 255]++;
+            k2[at] = key[j], i2[at] = idx[j];
+        }
+        memcpy(key, k2, (size_t)n * sizeof(uint64_t));
+        memcpy(idx, i2, (size_t)n * sizeof(int64_t));
+    }
+    free(k2), free(i2);
+    return 0;
 }
 
 /* The pairs (i < j) that certainly meet into hits (2 per pair, up to hcap pairs) and those
@@ -62,31 +92,40 @@ int64_t bp_polyline_crossings(const double *P, int64_t m, int64_t closed, int64_
     int64_t nseg = closed ? m : m - 1;
     counts[0] = counts[1] = 0;
     if (nseg < 2) return 0;
-    double *box = malloc((size_t)nseg * 4 * sizeof(double)); /* x lo, x hi, y lo, y hi */
-    Start *order = malloc((size_t)nseg * sizeof(Start));
-    if (!box || !order) {
-        free(box), free(order);
+    Box *order = malloc((size_t)nseg * sizeof(Box));
+    uint64_t *key = malloc((size_t)nseg * sizeof(uint64_t));
+    int64_t *idx = malloc((size_t)nseg * sizeof(int64_t));
+    if (!order || !key || !idx) {
+        free(order), free(key), free(idx);
         return BP_NO_MEMORY;
     }
     for (int64_t s = 0; s < nseg; s++) {
         const double *a = P + 2 * s, *b = P + 2 * ((s + 1) % m);
-        double *q = box + 4 * s;
-        q[0] = a[0] < b[0] ? a[0] : b[0];
-        q[1] = a[0] < b[0] ? b[0] : a[0];
-        q[2] = a[1] < b[1] ? a[1] : b[1];
-        q[3] = a[1] < b[1] ? b[1] : a[1];
-        order[s].lo = q[0];
-        order[s].s = s;
+        key[s] = order_key(a[0] < b[0] ? a[0] : b[0]);
+        idx[s] = s;
     }
-    qsort(order, (size_t)nseg, sizeof(Start), by_lower_x);
+    if (sort_by_key(key, idx, nseg) < 0) {
+        free(order), free(key), free(idx);
+        return BP_NO_MEMORY;
+    }
+    for (int64_t k = 0; k < nseg; k++) {
+        int64_t s = idx[k];
+        const double *a = P + 2 * s, *b = P + 2 * ((s + 1) % m);
+        Box *q = order + k;
+        q->xlo = a[0] < b[0] ? a[0] : b[0];
+        q->xhi = a[0] < b[0] ? b[0] : a[0];
+        q->ylo = a[1] < b[1] ? a[1] : b[1];
+        q->yhi = a[1] < b[1] ? b[1] : a[1];
+        q->s = s;
+    }
+    free(key), free(idx);
     int64_t nh = 0, nu = 0;
     for (int64_t k = 0; k < nseg; k++) {
-        int64_t s = order[k].s;
-        const double *bs = box + 4 * s;
-        for (int64_t k2 = k + 1; k2 < nseg && order[k2].lo <= bs[1]; k2++) {
-            int64_t t = order[k2].s;
-            const double *bt = box + 4 * t;
-            if (bt[2] > bs[3] || bs[2] > bt[3]) continue; /* boxes apart in y */
+        const Box *bs = order + k;
+        int64_t s = bs->s;
+        for (const Box *bt = bs + 1; bt < order + nseg && bt->xlo <= bs->xhi; bt++) {
+            if (bt->ylo > bs->yhi || bs->ylo > bt->yhi) continue; /* boxes apart in y */
+            int64_t t = bt->s;
             int64_t i = s < t ? s : t, j = s < t ? t : s;
             const double *p0 = P + 2 * i, *p1 = P + 2 * ((i + 1) % m);
             const double *q0 = P + 2 * j, *q1 = P + 2 * ((j + 1) % m);
@@ -111,7 +150,7 @@ int64_t bp_polyline_crossings(const double *P, int64_t m, int64_t closed, int64_
             (*n)++;
         }
     }
-    free(box), free(order);
+    free(order);
     counts[0] = nh, counts[1] = nu;
     return 0;
 }
