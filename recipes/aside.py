@@ -22,6 +22,19 @@ _lock = threading.Lock()
 _WORKER_NAME = "bp-aside"
 
 
+def _forget_after_fork() -> None:
+    """In a forked child: the parent's worker thread does not exist here, and work handed to
+    its pool would wait forever; the next job makes the child's own (and the lock is new,
+    in case a parent thread held it at the fork)."""
+    global _lock
+    _lock = threading.Lock()
+    _pool.clear()
+
+
+if hasattr(os, "register_at_fork"):  # POSIX
+    os.register_at_fork(after_in_child=_forget_after_fork)
+
+
 def cores() -> int:
     """The CPUs this process may run on (its affinity; the machine's count where unknown)."""
     try:
@@ -51,7 +64,7 @@ def soon(job: Callable[[], T], aside: bool = True) -> Callable[[], T]:
 
 
 def _worker() -> ThreadPoolExecutor:
-    """The one worker thread (made on first use, kept)."""
+    """The one worker thread of this process (made on first use, kept)."""
     with _lock:
         if not _pool:
             _pool.append(ThreadPoolExecutor(1, thread_name_prefix=_WORKER_NAME))
