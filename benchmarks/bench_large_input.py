@@ -27,22 +27,12 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))  # the tests' raw stdio client
 
 from tests.e2e.test_oversized_message import (
+    INITIALIZE,
     RawClient,
     proc_status_bytes,
     serve_command,
 )
 from tests.mcp_helpers import call_tools
-
-INIT = {
-    "jsonrpc": "2.0",
-    "id": 1,
-    "method": "initialize",
-    "params": {
-        "protocolVersion": "2025-06-18",
-        "capabilities": {},
-        "clientInfo": {"name": "b", "version": "0"},
-    },
-}
 
 
 def refused_spine(points: int = 10_000_000) -> tuple[float, int, str]:
@@ -53,7 +43,7 @@ def refused_spine(points: int = 10_000_000) -> tuple[float, int, str]:
                             stderr=subprocess.DEVNULL, env=env)  # fmt: skip
     try:
         c = RawClient(proc)
-        c.send(INIT)
+        c.send(INITIALIZE)
         c.reply(1)
         c.send({"jsonrpc": "2.0", "method": "notifications/initialized"})
         hwm0 = proc_status_bytes(proc.pid, "VmHWM")

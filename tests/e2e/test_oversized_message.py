@@ -116,19 +116,22 @@ def test_the_transport_refuses_a_long_line_and_parses_the_rest_as_the_sdk_does()
     assert lines[1] == {"jsonrpc": "2.0", "id": 2, "result": {}}
 
 
+#: A client's first request, as a raw JSON-RPC client sends it.
+INITIALIZE = {
+    "jsonrpc": "2.0",
+    "id": 1,
+    "method": "initialize",
+    "params": {
+        "protocolVersion": types.LATEST_PROTOCOL_VERSION,
+        "capabilities": {},
+        "clientInfo": {"name": "oversize-test", "version": "0"},
+    },
+}
+
 LINES = [
     json.dumps(m).encode()
     for m in [
-        {
-            "jsonrpc": "2.0",
-            "id": 1,
-            "method": "initialize",
-            "params": {
-                "protocolVersion": "2025-06-18",
-                "capabilities": {},
-                "clientInfo": {"name": "c", "version": "1"},
-            },
-        },
+        INITIALIZE,
         {"jsonrpc": "2.0", "method": "notifications/initialized"},
         {
             "jsonrpc": "2.0",
@@ -256,18 +259,7 @@ def test_a_250_mb_message_is_refused_fast_in_bounded_memory_and_the_server_goes_
         )
     try:
         c = RawClient(proc)
-        c.send(
-            {
-                "jsonrpc": "2.0",
-                "id": 1,
-                "method": "initialize",
-                "params": {
-                    "protocolVersion": types.LATEST_PROTOCOL_VERSION,
-                    "capabilities": {},
-                    "clientInfo": {"name": "oversize-test", "version": "0"},
-                },
-            }
-        )
+        c.send(INITIALIZE)
         assert "result" in c.reply(1)[1]
         c.send({"jsonrpc": "2.0", "method": "notifications/initialized"})
         c.send({"jsonrpc": "2.0", "id": 2, "method": "tools/list"})

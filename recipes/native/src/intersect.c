@@ -92,33 +92,28 @@ int64_t bp_polyline_crossings(const double *P, int64_t m, int64_t closed, int64_
     int64_t nseg = closed ? m : m - 1;
     counts[0] = counts[1] = 0;
     if (nseg < 2) return 0;
-    Box *order = malloc((size_t)nseg * sizeof(Box));
+    Box *box = malloc((size_t)nseg * sizeof(Box)), *order = malloc((size_t)nseg * sizeof(Box));
     uint64_t *key = malloc((size_t)nseg * sizeof(uint64_t));
     int64_t *idx = malloc((size_t)nseg * sizeof(int64_t));
-    if (!order || !key || !idx) {
-        free(order), free(key), free(idx);
-        return BP_NO_MEMORY;
-    }
-    for (int64_t s = 0; s < nseg; s++) {
+    int ok = box && order && key && idx;
+    for (int64_t s = 0; ok && s < nseg; s++) {
         const double *a = P + 2 * s, *b = P + 2 * ((s + 1) % m);
-        key[s] = order_key(a[0] < b[0] ? a[0] : b[0]);
-        idx[s] = s;
-    }
-    if (sort_by_key(key, idx, nseg) < 0) {
-        free(order), free(key), free(idx);
-        return BP_NO_MEMORY;
-    }
-    for (int64_t k = 0; k < nseg; k++) {
-        int64_t s = idx[k];
-        const double *a = P + 2 * s, *b = P + 2 * ((s + 1) % m);
-        Box *q = order + k;
+        Box *q = box + s;
         q->xlo = a[0] < b[0] ? a[0] : b[0];
         q->xhi = a[0] < b[0] ? b[0] : a[0];
         q->ylo = a[1] < b[1] ? a[1] : b[1];
         q->yhi = a[1] < b[1] ? b[1] : a[1];
         q->s = s;
+        key[s] = order_key(q->xlo);
+        idx[s] = s;
     }
-    free(key), free(idx);
+    ok = ok && sort_by_key(key, idx, nseg) == 0;
+    for (int64_t k = 0; ok && k < nseg; k++) order[k] = box[idx[k]];
+    free(box), free(key), free(idx);
+    if (!ok) {
+        free(order);
+        return BP_NO_MEMORY;
+    }
     int64_t nh = 0, nu = 0;
     for (int64_t k = 0; k < nseg; k++) {
         const Box *bs = order + k;

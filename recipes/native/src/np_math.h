@@ -52,19 +52,11 @@ static inline int flip_geometry(const double *X, int64_t u, int64_t v, int64_t p
     sub3(cp, cq, d);
     double len = norm3(d);
     if (!(len >= lo && len <= s)) return 0;
-    double x1[3], y1[3], n1[3], n2[3], m1[3], m2[3], ref[3];
-    sub3(cv, cu, x1);
-    sub3(cp, cu, y1);
-    cross3(x1, y1, n1);
-    sub3(cu, cv, x1);
-    sub3(cq, cv, y1);
-    cross3(x1, y1, n2);
-    sub3(cq, cu, x1);
-    sub3(cp, cu, y1);
-    cross3(x1, y1, m1);
-    sub3(cv, cq, x1);
-    sub3(cp, cq, y1);
-    cross3(x1, y1, m2);
+    double n1[3], n2[3], m1[3], m2[3], ref[3]; /* the old pair's normals, the new pair's */
+    tri_cross(cu, cv, cp, n1);
+    tri_cross(cv, cu, cq, n2);
+    tri_cross(cu, cq, cp, m1);
+    tri_cross(cq, cv, cp, m2);
     ref[0] = n1[0] + n2[0];
     ref[1] = n1[1] + n2[1];
     ref[2] = n1[2] + n2[2];
