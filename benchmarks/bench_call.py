@@ -12,7 +12,9 @@ encoding. "In-process build" = frames + build: what
 Over MCP: `python -m server serve` as a client launches it, the SDK's stdio client calling
 `build_vessel` with the spine as a JSON list, the object deleted between calls; best and p50.
 What the in-process stages do not cover (the server's own validation, JSON-RPC, the socket
-transfer, the result model) is the rest.
+transfer, the result model) is the rest. Beside each JSON call, in turn: the same request
+refused by the server's validation (the floor of any call carrying that spine) and the
+spine sent as a .npy file, each with its ratio to the in-process build.
 
     .venv/bin/python benchmarks/bench_call.py [--rings 2000 20000] [--repeat 5]
 """
@@ -37,6 +39,8 @@ from mcp.client.stdio import stdio_client
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 SEGMENTS = 32
+#: The three ways over_stdio calls build_vessel, as the report names them.
+WAYS = {"json": "over MCP stdio", "refused": "refused (floor)", "file": "spine as .npy"}
 
 
 def helix(n: int) -> np.ndarray:
@@ -128,26 +132,38 @@ def in_process(rings: int, repeat: int, out: Path) -> dict[str, float]:
     return t
 
 
-def over_stdio(rings: int, repeat: int, out: Path) -> list[float]:
+def over_stdio(rings: int, repeat: int, out: Path) -> dict[str, list[float]]:
+    """Seconds of each call over MCP stdio, three ways: the spine as a JSON list (what the
+    split above accounts for); the same request refused by the server's own validation
+    (segments=2), the floor of any call carrying that spine before Blender does anything;
+    and the spine as a .npy file in the output directory, which travels by name."""
     env = {k: v for k, v in os.environ.items() if not k.startswith("BP_")}
     params = StdioServerParameters(
         command=sys.executable, args=["-m", "server", "serve", "--out-dir", str(out)], env=env
     )
-    spine = helix(rings).tolist()
+    spine = helix(rings)
+    out.mkdir(parents=True, exist_ok=True)
+    np.save(out / "spine.npy", spine)
+    ways = {
+        "json": {"spine": spine.tolist(), "segments": SEGMENTS, "name": "V"},
+        "refused": {"spine": spine.tolist(), "segments": 2, "name": "V"},
+        "file": {"spine": "spine.npy", "segments": SEGMENTS, "name": "V"},
+    }
 
-    async def go() -> list[float]:
+    async def go() -> dict[str, list[float]]:
         async with stdio_client(params) as (read, write), ClientSession(read, write) as c:
             await c.initialize()
-            args = {"spine": spine, "segments": SEGMENTS, "name": "V"}
-            times = []
+            times: dict[str, list[float]] = {way: [] for way in ways}
             for i in range(repeat + 1):
-                t0 = time.perf_counter()
-                r = await c.call_tool("build_vessel", args)
-                if i:  # the first call warms up (Blender's start, the node group)
-                    times.append(time.perf_counter() - t0)
-                assert not r.is_error, r.content
-                d = await c.call_tool("delete_objects", {"names": ["V"]})
-                assert not d.is_error, d.content
+                for way, args in ways.items():
+                    t0 = time.perf_counter()
+                    r = await c.call_tool("build_vessel", args)
+                    if i:  # the first round warms up (Blender's start, the node group)
+                        times[way].append(time.perf_counter() - t0)
+                    assert r.is_error == (way == "refused"), r.content
+                    if not r.is_error:
+                        d = await c.call_tool("delete_objects", {"names": ["V"]})
+                        assert not d.is_error, d.content
             return times
 
     return anyio.run(go)
@@ -169,12 +185,16 @@ def main() -> int:
             for k, v in stages.items():
                 print(f"  {k:18} {v * 1e3:9.1f}")
             print(f"  {'stages summed':18} {covered * 1e3:9.1f}")
-            print(
-                f"  {'over MCP stdio':18} {min(mcp) * 1e3:9.1f} best, "
-                f"{statistics.median(mcp) * 1e3:.1f} p50"
-            )
-            print(f"  {'the rest':18} {(min(mcp) - covered) * 1e3:9.1f} (server, JSON-RPC, socket)")
-            print(f"  MCP / in-process build: {min(mcp) / build:.2f}x (goal <= 2x)")
+            ms = {way: (min(t) * 1e3, statistics.median(t) * 1e3) for way, t in mcp.items()}
+            rest = ms["json"][0] - covered * 1e3
+            for way, label in WAYS.items():
+                best_ms, p50 = ms[way]
+                print(
+                    f"  {label:18} {best_ms:9.1f} best, {p50:.1f} p50, {best_ms / (build * 1e3):.2f}x"
+                )
+                if way == "json":
+                    print(f"  {'the rest':18} {rest:9.1f} (server, JSON-RPC, socket)")
+            print("  (x: over the in-process build; the goal: the JSON call <= 2x)")
     return 0
 
 

@@ -8,6 +8,7 @@ socket listens, so a parent process can start it on port 0 without a race.
 from __future__ import annotations
 
 import argparse
+import gc
 import json
 import logging
 import os
@@ -120,6 +121,10 @@ def main(argv: list[str] | None = None) -> int:
         tmp.write_text(json.dumps(info))
         os.replace(tmp, args.ready_file)
     logging.info("listening on %s:%d", host.host, host.port)
+    # What is alive now (bpy's and our modules, ~120k objects) lives as long as the process:
+    # out of the collector's walks, a full collection no longer lands on a call (60-75 ms;
+    # docs/facts.md, as in server.app.freeze_startup_objects).
+    gc.freeze()
     host.run()
     return 0
 

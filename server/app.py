@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import gc
 import importlib
 import pkgutil
 from collections.abc import AsyncIterator
@@ -133,3 +134,12 @@ def create_server(
     register_tool_docs(server, specs)
     server.bridge = bridge  # type: ignore[attr-defined]  # for the CLI and tests
     return server
+
+
+def freeze_startup_objects() -> None:
+    """Set every object alive now out of the garbage collector's walks (gc.freeze): the
+    modules, models and schemas loaded at start (~140k objects) live as long as the process,
+    and a full collection that walks them takes 60-75 ms, which otherwise lands on one of
+    the first tool calls (docs/facts.md). Call it once the server is built, before serving."""
+    gc.freeze()
+

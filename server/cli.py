@@ -108,11 +108,13 @@ def main(argv: list[str] | None = None) -> int:
     if args.command == "serve" and args.transport == "http":
         return http.main(settings, args)
     if args.command == "serve":
-        from .app import create_server
+        from .app import create_server, freeze_startup_objects
         from .stdio import run_stdio
 
+        server = create_server(settings)
+        freeze_startup_objects()
         # Not MCPServer.run("stdio"): our transport refuses oversized messages before parsing them.
-        run_stdio(create_server(settings), settings.max_message_bytes)
+        run_stdio(server, settings.max_message_bytes)
         return 0
     from .demo import run_demo
 

@@ -470,6 +470,9 @@ def serve(settings: Settings, options: HttpOptions, static: StaticToken) -> int:
             rt.urls.issuer,
             rt.urls.resource_metadata,
         )
+    from .app import freeze_startup_objects
+
+    freeze_startup_objects()
     uvicorn_server(rt.app).run(sockets=[sock])
     return 0
 

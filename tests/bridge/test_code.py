@@ -272,3 +272,10 @@ def test_reports_measured_in_place_equal_the_copied_read_back(code_clean) -> Non
     moved, _ = code_clean.call("object_info", {"name": "Moved"})
     assert moved["stats"]["vertices"] > plain["stats"]["vertices"]  # the modifier's mesh
     assert moved["stats"]["bbox_min"] != plain["stats"]["bbox_min"]  # in world space
+
+
+def test_the_headless_bridge_keeps_its_startup_objects_out_of_the_collector(code_clean) -> None:
+    """The headless host freezes what it loaded before serving (gc.freeze: bpy's and our
+    modules), so no full collection walks them during a call (docs/facts.md)."""
+    res = run(code_clean, "import gc\nresult = gc.get_freeze_count()")
+    assert res["result"] > 10_000
