@@ -27,6 +27,7 @@ from .errors import InvalidInput
 from .mesh import MeshArrays, vec3
 from .meshops import signed_volume
 from .primitives import unit_icosphere
+from .transforms import euler_xyz_matrix
 
 MAX_SUBDIVISIONS = 6
 
@@ -38,20 +39,6 @@ def icosphere(subdivisions: int = 3) -> tuple[np.ndarray, np.ndarray]:
     triangles (20*4**s, 3) int64, counter-clockwise seen from outside).
     """
     return unit_icosphere(checks.integer(subdivisions, "subdivisions", 0, MAX_SUBDIVISIONS))
-
-
-def euler_xyz_matrix(degrees: Any, field: str = "rotation") -> np.ndarray:
-    """3x3 rotation for Blender's 'XYZ' Euler order (X applied first): Rz @ Ry @ Rx.
-
-    degrees: (3,) angles in degrees about X, Y, Z.
-    """
-    ang = vec3(degrees, field)
-    x, y, z = np.radians(ang)
-    cx, sx, cy, sy, cz, sz = np.cos(x), np.sin(x), np.cos(y), np.sin(y), np.cos(z), np.sin(z)
-    rx = np.array([[1, 0, 0], [0, cx, -sx], [0, sx, cx]])
-    ry = np.array([[cy, 0, sy], [0, 1, 0], [-sy, 0, cy]])
-    rz = np.array([[cz, -sz, 0], [sz, cz, 0], [0, 0, 1]])
-    return rz @ ry @ rx
 
 
 def rotation_matrix(rotation: Any, field: str = "rotation") -> np.ndarray:

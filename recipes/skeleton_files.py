@@ -31,7 +31,6 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from .errors import InvalidInput, LimitExceeded
-from .graph import dedupe_edges, tree_depths
 
 #: Skeleton formats and the suffix of each.
 SKELETON_SUFFIXES = {"swc": ".swc", "csv": ".csv", "json": ".json"}
@@ -183,6 +182,8 @@ def parse_csv(text: str, name: str, max_nodes: int, field: str = "path") -> Skel
         raise fail(r, f"parent must be -1 (a root) or another row's index in 0..{n - 1}, "
                    f"got {p[r]:g}")  # fmt: skip
     parent = p.astype(np.int64)
+    from .graph import tree_depths  # (see parse_json)
+
     try:
         tree_depths(parent, "row")
     except InvalidInput as exc:  # a cycle: its field is row[i]
@@ -196,6 +197,10 @@ def parse_csv(text: str, name: str, max_nodes: int, field: str = "path") -> Skel
 
 def parse_json(text: str, name: str, max_nodes: int, field: str = "path") -> Skeleton:
     """A JSON text {nodes, edges | parent, radii?} (file units, unscaled)."""
+    # recipes.graph (and scipy with it) is imported by the parsers, not with the module: the
+    # MCP server imports this module for its suffixes and never reads a skeleton itself.
+    from .graph import dedupe_edges, tree_depths
+
     try:
         doc = json.loads(text)
     except ValueError as exc:

@@ -2,7 +2,7 @@
 repeated steps for duplicates, and one placement per point for instancing.
 
 Rotations are Blender's: Euler angles in degrees in the 'XYZ' order (X applied first,
-R = Rz Ry Rx; recipes.ellipsoid.euler_xyz_matrix) or an axis and an angle (right-handed,
+R = Rz Ry Rx; euler_xyz_matrix) or an axis and an angle (right-handed,
 scipy's rotation vectors). Matrices act on column vectors: p' = M @ [p, 1].
 """
 
@@ -11,15 +11,29 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 
-from .ellipsoid import euler_xyz_matrix
 from .errors import InvalidInput, LimitExceeded
 from .mesh import MeshArrays, vec3
 
 
+def euler_xyz_matrix(degrees: Any, field: str = "rotation") -> np.ndarray:
+    """3x3 rotation for Blender's 'XYZ' Euler order (X applied first): Rz @ Ry @ Rx.
+
+    degrees: (3,) angles in degrees about X, Y, Z.
+    """
+    ang = vec3(degrees, field)
+    x, y, z = np.radians(ang)
+    cx, sx, cy, sy, cz, sz = np.cos(x), np.sin(x), np.cos(y), np.sin(y), np.cos(z), np.sin(z)
+    rx = np.array([[1, 0, 0], [0, cx, -sx], [0, sx, cx]])
+    ry = np.array([[cy, 0, sy], [0, 1, 0], [-sy, 0, cy]])
+    rz = np.array([[cz, -sz, 0], [sz, cz, 0], [0, 0, 1]])
+    return rz @ ry @ rx
+
+
 def axis_angle_matrix(axis: Any, angle_deg: float, field: str = "axis") -> np.ndarray:
     """3x3 rotation by angle_deg (degrees, right-handed) about axis (3,), any length > 0."""
+    from scipy.spatial.transform import Rotation  # (see jitter)
+
     a = vec3(axis, field, nonzero=True)
     return Rotation.from_rotvec(a / np.linalg.norm(a) * np.radians(float(angle_deg))).as_matrix()
 
@@ -89,6 +103,10 @@ def jitter(
     """Seeded per-instance variation: (scale factors (n,) uniform in 1 +- scale_jitter,
     rotations (n, 3, 3) about uniformly random axes by angles uniform in +-rotation_jitter_deg).
     The same seed gives the same values."""
+    # Imported here, not with the module: the MCP server imports this module for the
+    # placement contracts and never rotates anything; scipy.spatial took 0.25 s of its start.
+    from scipy.spatial.transform import Rotation
+
     rng = np.random.default_rng(seed)
     s = 1.0 + scale_jitter * rng.uniform(-1.0, 1.0, n)
     ax = rng.normal(size=(n, 3))

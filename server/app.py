@@ -142,4 +142,3 @@ def freeze_startup_objects() -> None:
     and a full collection that walks them takes 60-75 ms, which otherwise lands on one of
     the first tool calls (docs/facts.md). Call it once the server is built, before serving."""
     gc.freeze()
-

@@ -62,6 +62,8 @@ from mcp.server.auth.provider import (
 from mcp.shared.auth import InvalidScopeError, OAuthClientInformationFull, OAuthToken
 from pydantic import AnyHttpUrl, ValidationError
 
+from .http_options import ACCESS_TTL, DEFAULT_REDIRECT_HOSTS
+
 log = logging.getLogger(__name__)
 
 TOKEN_ENV = "BP_HTTP_TOKEN"
@@ -71,7 +73,6 @@ MIN_TOKEN_CHARS = 32  # a static token from the environment must be at least thi
 STATIC_CLIENT_ID = "static-bearer-token"
 OWNER = "owner"  # the one resource owner this server knows
 
-ACCESS_TTL = 3600  # seconds an OAuth access token lives
 REFRESH_TTL = 30 * 86400  # seconds a refresh token lives (each use replaces it)
 CODE_TTL = 300  # seconds an authorization code lives (RFC 6749 §4.1.2: short)
 CONSENT_TTL = 600  # seconds the owner has to answer a consent page
@@ -83,7 +84,6 @@ MAX_URI_CHARS = 2000
 MAX_METADATA_BYTES = 8192  # one client's registered metadata, as JSON
 LOGGED_NAME_CHARS = 64  # of a client's name in a log line
 LOOPBACK_HOSTS = frozenset({"127.0.0.1", "localhost", "::1", "[::1]"})
-DEFAULT_REDIRECT_HOSTS = ("claude.ai", "claude.com")  # Claude.ai connectors' callback hosts
 
 
 def token_digest(token: str) -> str:

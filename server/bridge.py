@@ -301,9 +301,10 @@ class Bridge:
             return self.client
 
     def warm_up(self) -> threading.Thread:
-        """Start the owned Blender in the background (`serve` does, while the client
-        initializes): the first call then waits only for what is left of the start. A
-        failed start is only logged here; the first call starts it again and reports it."""
+        """Start the owned Blender in the background (`serve` does, while it loads the
+        tools and the client initializes): the first call then waits only for what is left
+        of the start. A failed start is only logged here; the first call starts it again
+        and reports it."""
 
         def go() -> None:
             try:

@@ -54,9 +54,9 @@ def main(argv: list[str] | None = None) -> int:
         default="stdio",
         help="stdio (default) or streamable HTTP with bearer/OAuth auth (see docs/remote.md)",
     )
-    from . import http
+    from . import http_options
 
-    http.add_arguments(serve)
+    http_options.add_arguments(serve)
     unlock = sub.add_parser(
         "unlock-consent",
         help="lift the OAuth consent page's lockout after too many wrong passphrases "
@@ -81,8 +81,8 @@ def main(argv: list[str] | None = None) -> int:
     args = p.parse_args(argv)
     if args.command == "batch":
         return batch_cli.main(args)
-    if args.command == "serve" and args.transport == "stdio" and http.http_only_given(args):
-        serve.error(f"{', '.join(http.http_only_given(args))} need --transport http")
+    if args.command == "serve" and args.transport == "stdio" and http_options.http_only_given(args):
+        serve.error(f"{', '.join(http_options.http_only_given(args))} need --transport http")
 
     settings = Settings()
     if args.out_dir:
@@ -106,15 +106,28 @@ def main(argv: list[str] | None = None) -> int:
     settings.out_dir.mkdir(parents=True, exist_ok=True)
     _log_to_file(settings)
     if args.command == "serve" and args.transport == "http":
+        from . import http
+
         return http.main(settings, args)
     if args.command == "serve":
-        from .app import create_server, freeze_startup_objects
-        from .stdio import run_stdio
+        from .bridge import Bridge
 
-        server = create_server(settings)
-        freeze_startup_objects()
-        # Not MCPServer.run("stdio"): our transport refuses oversized messages before parsing them.
-        run_stdio(server, settings.max_message_bytes)
+        # Blender starts now, beside the loading of the SDK and the tools (~1.4 s), not after;
+        # the bridge is this function's, so it stops here whatever happens after.
+        bridge = Bridge(settings)
+        if settings.prestart and not settings.attach:
+            bridge.warm_up()
+        try:
+            from .app import create_server, freeze_startup_objects
+            from .stdio import run_stdio
+
+            server = create_server(settings, bridge)
+            freeze_startup_objects()
+            # Not MCPServer.run("stdio"): our transport refuses oversized messages before
+            # parsing them.
+            run_stdio(server, settings.max_message_bytes)
+        finally:
+            bridge.stop()
         return 0
     from .demo import run_demo
 

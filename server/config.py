@@ -64,8 +64,9 @@ class Settings:
     #: `serve --restore`: the first bridge reopens the newest readable journal of an earlier
     #: session (server/bridge.py); default off, a new session starts with an empty scene.
     restore_previous: bool = False
-    #: `serve`: start the owned Blender at once, while the client initializes and lists the
-    #: tools, instead of at the first call (BP_PRESTART=0 turns it off).
+    #: `serve`: start the owned Blender at once, while the server loads its tools and the
+    #: client initializes and lists them, instead of at the first call (BP_PRESTART=0 turns
+    #: it off).
     prestart: bool = False
 
     @property

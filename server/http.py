@@ -1,9 +1,9 @@
 """`blender-procedural serve --transport http`: MCP over streamable HTTP, behind bearer auth.
 
-(Kept whole, ~600 lines: option parsing, URL and host policy and the app assembly are one
-sequence that decides one thing, which routes exist under which auth; auth itself is
-server/auth.py, the consent page server/consent.py, the limits on unknown callers and the
-origin policy server/http_limits.py.)
+(Kept whole: URL and host policy and the app assembly are one sequence that decides one
+thing, which routes exist under which auth. The command line is server/http_options.py,
+auth itself server/auth.py, the consent page server/consent.py, the limits on unknown
+callers and the origin policy server/http_limits.py.)
 
 The ASGI app is the SDK's (`MCPServer.streamable_http_app`), served by uvicorn on
 127.0.0.1:8765/mcp by default. Every request to /mcp needs `Authorization: Bearer <token>`,
@@ -27,8 +27,8 @@ import os
 import socket
 import sys
 import time
-from collections.abc import Awaitable, Callable, Mapping
-from dataclasses import dataclass, field
+from collections.abc import Awaitable, Callable
+from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, cast
 from urllib.parse import urlparse
 
@@ -59,8 +59,6 @@ from starlette.routing import Route, request_response
 from starlette.types import ASGIApp
 
 from .auth import (
-    ACCESS_TTL,
-    DEFAULT_REDIRECT_HOSTS,
     STATE_FILE,
     TOKEN_ENV,
     BearerTokenVerifier,
@@ -83,37 +81,19 @@ from .http_limits import (
     guarded_protocol,
     private_cors,
 )
+from .http_options import PASSPHRASE_ENV, HttpOptions, options_from_args
 
 if TYPE_CHECKING:
     import uvicorn
 
 log = logging.getLogger(__name__)
 
-DEFAULT_HOST = "127.0.0.1"
-DEFAULT_PORT = 8765
 DEFAULT_PATH = "/mcp"
-PASSPHRASE_ENV = "BP_OAUTH_PASSPHRASE"
 WILDCARD_HOSTS = frozenset({"0.0.0.0", "::", ""})
 # Origins that browser-based MCP hosts send (Claude Desktop sends Origin: https://claude.ai).
 DEFAULT_ORIGINS = ("https://claude.ai", "https://claude.com")
 AS_METADATA_PATH = "/.well-known/oauth-authorization-server"
 PRM_ROOT_PATH = "/.well-known/oauth-protected-resource"
-
-
-@dataclass
-class HttpOptions:
-    """What `serve --transport http` was asked for (ports in 0..65535, TTL in seconds)."""
-
-    host: str = DEFAULT_HOST
-    port: int = DEFAULT_PORT
-    allow_remote: bool = False
-    issuer_url: str | None = None  # public URL of the authorization server (no path)
-    resource_url: str | None = None  # public URL of the MCP endpoint, e.g. https://host/mcp
-    oauth: bool = False
-    passphrase: str | None = field(default=None, repr=False)
-    access_ttl: int = ACCESS_TTL
-    redirect_hosts: tuple[str, ...] = DEFAULT_REDIRECT_HOSTS
-    allowed_origins: tuple[str, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -477,92 +457,6 @@ def serve(settings: Settings, options: HttpOptions, static: StaticToken) -> int:
     return 0
 
 
-# --- the command line ------------------------------------------------------------------------
-
-
-def add_arguments(p: argparse.ArgumentParser) -> None:
-    """The `serve` options that apply to --transport http."""
-    g = p.add_argument_group("HTTP transport (--transport http)")
-    g.add_argument("--host", help=f"address to listen on (default {DEFAULT_HOST})")
-    g.add_argument(
-        "--port", type=int, help=f"TCP port (default {DEFAULT_PORT}; 0 picks a free one)"
-    )
-    g.add_argument(
-        "--allow-remote",
-        action="store_true",
-        help="allow a --host other than loopback (the server becomes reachable from the network)",
-    )
-    g.add_argument(
-        "--oauth",
-        action="store_true",
-        help="also run the built-in OAuth authorization server (for Claude.ai connectors)",
-    )
-    g.add_argument(
-        "--oauth-passphrase-env",
-        metavar="NAME",
-        help=f"environment variable holding the consent passphrase (default {PASSPHRASE_ENV}); implies --oauth",
-    )
-    g.add_argument(
-        "--issuer-url", help="public URL of the authorization server, e.g. https://bp.example.com"
-    )
-    g.add_argument(
-        "--resource-url", help="public URL of the MCP endpoint, e.g. https://bp.example.com/mcp"
-    )
-    g.add_argument(
-        "--oauth-redirect-host",
-        action="append",
-        metavar="HOST",
-        help="also accept https redirect URIs on HOST at client registration (repeatable; "
-        f"default {', '.join(DEFAULT_REDIRECT_HOSTS)} and loopback)",
-    )
-    g.add_argument(
-        "--allow-origin",
-        action="append",
-        metavar="ORIGIN",
-        help="also accept this browser Origin on /mcp (repeatable)",
-    )
-    g.add_argument(
-        "--oauth-access-ttl",
-        type=int,
-        metavar="SECONDS",
-        help=f"lifetime of OAuth access tokens (default {ACCESS_TTL})",
-    )
-
-
-HTTP_ONLY = (
-    "host",
-    "port",
-    "allow_remote",
-    "oauth",
-    "oauth_passphrase_env",
-    "issuer_url",
-    "resource_url",
-    "oauth_redirect_host",
-    "allow_origin",
-    "oauth_access_ttl",
-)
-
-
-def options_from_args(
-    args: argparse.Namespace, environ: Mapping[str, str] | None = None
-) -> HttpOptions:
-    """HttpOptions from parsed `serve` arguments; the passphrase comes from the environment."""
-    env = os.environ if environ is None else environ
-    oauth = bool(args.oauth or args.oauth_passphrase_env)
-    return HttpOptions(
-        host=args.host if args.host is not None else DEFAULT_HOST,
-        port=args.port if args.port is not None else DEFAULT_PORT,
-        allow_remote=args.allow_remote,
-        issuer_url=args.issuer_url,
-        resource_url=args.resource_url,
-        oauth=oauth,
-        passphrase=env.get(args.oauth_passphrase_env or PASSPHRASE_ENV) if oauth else None,
-        access_ttl=ACCESS_TTL if args.oauth_access_ttl is None else args.oauth_access_ttl,
-        redirect_hosts=(*DEFAULT_REDIRECT_HOSTS, *(args.oauth_redirect_host or [])),
-        allowed_origins=tuple(args.allow_origin or ()),
-    )
-
-
 def apply_code_policy(settings: Settings, args: argparse.Namespace) -> None:
     """execute_blender_code over HTTP only by an explicit `--allow-code` on this command line.
 
@@ -599,12 +493,3 @@ def main(settings: Settings, args: argparse.Namespace) -> int:
     for name in {TOKEN_ENV, PASSPHRASE_ENV, args.oauth_passphrase_env or PASSPHRASE_ENV}:
         os.environ.pop(name, None)
     return serve(settings, options, static)
-
-
-def http_only_given(args: argparse.Namespace) -> list[str]:
-    """The HTTP-only options set on the command line (an error with --transport stdio)."""
-    return [
-        "--" + name.replace("_", "-")
-        for name in HTTP_ONLY
-        if getattr(args, name, None) not in (None, False)
-    ]

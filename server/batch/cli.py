@@ -9,8 +9,6 @@ from pathlib import Path
 
 from recipes.errors import ToolError
 
-from .job import load_job
-
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("job", help="the job file (.toml or .json; docs/batch.md)")
@@ -30,6 +28,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 def main(args: argparse.Namespace) -> int:
     """Run the batch; exit code 0 when every variant succeeded, 1 when some failed, 2 for a
     bad job file or a missing Ray, 130 when stopped by Ctrl-C."""
+    # Imported here: every `blender-procedural` command line builds this parser, and `serve`
+    # must not wait for the job model (0.2 s) before it starts Blender.
+    from .job import load_job
+
     path = Path(args.job)
     try:
         job = load_job(path)

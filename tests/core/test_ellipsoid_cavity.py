@@ -20,7 +20,6 @@ from recipes.ellipsoid import (
     ellipsoid,
     ellipsoid_volume,
     ellipsoid_volumes,
-    euler_xyz_matrix,
     icosphere,
     inside_ellipsoid,
 )
@@ -34,6 +33,7 @@ from recipes.meshops import (
     triangulate,
     winding_numbers,
 )
+from recipes.transforms import euler_xyz_matrix
 
 
 @pytest.mark.parametrize("s", range(7))
