@@ -70,6 +70,9 @@ def main(argv: list[str] | None = None) -> int:
     )
     p.add_argument("--journal", help="save the scene here after every change (.blend)")
     p.add_argument("--restore", action="store_true", help="reopen the journal at start")
+    p.add_argument(
+        "--parent-pid", type=int, help="stop once this process (the one starting it) is gone"
+    )
     args = p.parse_args(argv)
     logging.basicConfig(
         level=logging.INFO, stream=sys.stderr, format="%(asctime)s bridge %(levelname)s %(message)s"
@@ -99,6 +102,7 @@ def main(argv: list[str] | None = None) -> int:
         allow_code=args.allow_code,
     )
     host = HeadlessHost(token, settings, args.host, args.port)
+    host.parent_pid = args.parent_pid
     if args.journal:
         path = Path(args.journal).resolve()
         host.keeper = keep_journal(path, restored, settings)

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import hmac
 import logging
+import os
 import queue
 import select
 import socket
@@ -148,6 +149,9 @@ class HeadlessHost:
         self._pending_lock = threading.Lock()
         #: The journal (checkpoints and change log), set by the entry point; None: none kept.
         self.keeper: JournalKeeper | None = None
+        #: The process that started this bridge (the MCP server), set by the entry point:
+        #: once it is gone the bridge stops (None: it serves until asked to stop).
+        self.parent_pid: int | None = None
         self._dirty = False
 
     # -- socket side (threads) -------------------------------------------------------------
@@ -284,6 +288,13 @@ class HeadlessHost:
         return check_hello(frame.header, self._token)
 
     # -- main thread -----------------------------------------------------------------------
+    def orphaned(self) -> bool:
+        """Whether the process that started this bridge has died: the bridge was then handed
+        to another parent (POSIX reparents an orphan; on Windows the check never fires). A
+        server killed outright (SIGKILL, SIGTERM, out of memory) cannot stop its Blender, which
+        would otherwise run on, holding its memory, with nobody to call it."""
+        return self.parent_pid is not None and os.getppid() != self.parent_pid
+
     def _mark_dirty(self, op_name: str) -> None:
         self._dirty = True
 
@@ -304,6 +315,12 @@ class HeadlessHost:
                 except queue.Empty:
                     if keeper is not None:
                         keeper.idle()
+                    if self.orphaned():
+                        log.warning(
+                            "the process that started this bridge (pid %s) is gone: stopping",
+                            self.parent_pid,
+                        )
+                        self.stopping.set()
                     continue
                 while len(batch) < MAX_BATCH:
                     try:

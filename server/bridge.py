@@ -154,6 +154,8 @@ class BridgeProcess:
                         "--journal",
                         str(self.journal),
                         *(["--restore"] if restore else []),
+                        "--parent-pid",  # it stops once this process is gone
+                        str(os.getpid()),
                     ],
                     stdin=subprocess.DEVNULL,
                     stdout=logfd,

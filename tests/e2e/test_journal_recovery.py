@@ -5,9 +5,11 @@ Real headless Blender children of the tests' own (they are killed and their jour
 
 from __future__ import annotations
 
+import json
 import os
 import signal
 import stat
+import subprocess
 import sys
 import tempfile
 import time
@@ -290,3 +292,65 @@ def test_changes_after_the_checkpoint_are_logged_and_replayed_after_a_kill(
         assert _state(b) == after
     finally:
         b.stop()
+
+
+def _running(pid: int) -> bool:
+    """Whether process pid runs (a zombie, exited but not yet reaped, does not)."""
+    try:
+        with open(f"/proc/{pid}/stat") as f:
+            return f.read().rsplit(")", 1)[1].split()[0] != "Z"
+    except FileNotFoundError:
+        return False
+    except OSError:  # no /proc: ask the kernel
+        try:
+            os.kill(pid, 0)
+        except ProcessLookupError:
+            return False
+        return True
+
+
+@pytest.mark.skipif(sys.platform == "win32", reason="POSIX reparents an orphan; Windows does not")
+def test_a_server_killed_outright_leaves_no_blender_running_and_its_scene_restorable(
+    tmp_path: Path,
+) -> None:
+    """SIGKILL gives the server no chance to stop its Blender: the bridge notices that the
+    process that started it is gone and stops by itself, its journal closed, and the next
+    `serve --restore` reopens the scene."""
+    require_blender()
+    script = (
+        "import sys, time\n"
+        "from pathlib import Path\n"
+        "from server.bridge import Bridge\n"
+        "from server.config import Settings\n"
+        "b = Bridge(Settings(out_dir=Path(sys.argv[1]), bridge_port=None, bridge_token=None))\n"
+        f"b.call('build_vessel', {{'spine': {json.dumps(SPINE)}, 'name': 'Kept'}})\n"
+        "print(b.call('ping')[0]['pid'], flush=True)\n"
+        "time.sleep(600)\n"
+    )
+    env = {k: v for k, v in os.environ.items() if not k.startswith("BP_")}
+    env["PYTHONPATH"] = str(Path(__file__).resolve().parents[2])
+    server = subprocess.Popen(
+        [sys.executable, "-c", script, str(tmp_path)], stdout=subprocess.PIPE, text=True, env=env
+    )
+    blender = 0
+    try:
+        assert server.stdout is not None
+        blender = int(server.stdout.readline())
+        assert _running(blender)
+        server.send_signal(signal.SIGKILL)
+        server.wait(timeout=30)
+        deadline = time.monotonic() + 60
+        while _running(blender) and time.monotonic() < deadline:
+            time.sleep(0.1)
+        assert not _running(blender), "the orphaned Blender is still running"
+    finally:
+        server.kill()
+        if blender and _running(blender):
+            os.kill(blender, signal.SIGKILL)
+    log = (tmp_path / "logs" / "bridge.log").read_text()
+    assert "is gone: stopping" in log
+    again = Bridge(_settings(tmp_path, restore_previous=True))
+    try:
+        assert _names(again) == ["Kept"]
+    finally:
+        again.stop()
