@@ -53,6 +53,10 @@ def test_a_json_list_becomes_a_float64_array() -> None:
         ({"points": [[0, 0, 0], [1, float("nan"), 0]]}, "points[1]", "finite"),
         ({"points": [[0, 0, 0], [1e300, 0, 0]]}, "points[1]", "magnitude"),
         ({"points": [[0, 0, 0], [1, 0, 0]], "radii": [1, -1]}, "radii[1]", "> 0"),
+        # the first row that breaks a rule is named, wherever it lies
+        ({"points": [[0, 0, 0], [1, 0, 0], [2, float("-inf"), 0]]}, "points[2]", "finite"),
+        ({"points": [[0, 0, 0], [1, 0, 0], [0, 0, -1e300], [1e300, 0, 0]]}, "points[2]", "magn"),
+        ({"points": [[0, 0, 0], [1, 0, 0]], "radii": [1, 2, 0, -3]}, "radii[2]", "> 0"),
         ({"points": [[0, 0, 0], [1, 0, 0]], "extra": 1}, "extra", "unknown field"),
         ({"points": "a.txt"}, "points", ".npy"),
         ({"points": "a\x00b.npy"}, "points", "NUL"),
