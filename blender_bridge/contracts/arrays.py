@@ -26,6 +26,7 @@ import numpy as np
 from pydantic import GetCoreSchemaHandler, GetJsonSchemaHandler, ValidationInfo
 from pydantic_core import PydanticCustomError, core_schema
 
+from recipes.checks import first_nonfinite_row, first_row_beyond
 from recipes.errors import InvalidInput
 from recipes.files import TABLE_SUFFIXES, confined, path_problem, read_table, under
 
@@ -154,20 +155,13 @@ class ArraySpec:
             raise _fail(f"{self._what()}, got shape {arr.shape}")
         self._check_count(len(arr))
         rows = arr if arr.ndim == 1 else arr.reshape(len(arr), -1)
-        # Each rule over the whole array first (one flat pass: 20,000 rows in ~0.02 ms, where
-        # the per-row reductions took 1.2 ms); the row that breaks it is looked for only then.
-        if not np.isfinite(rows).all():
-            bad = ~np.isfinite(rows) if rows.ndim == 1 else ~np.isfinite(rows).all(axis=1)
-            raise self._row_error(name, int(np.argmax(bad)), "must be finite numbers")
-        if rows.size and np.abs(rows).max() > self.max_abs:
-            big = (
-                np.abs(rows).max(axis=-1) > self.max_abs
-                if rows.ndim > 1
-                else np.abs(rows) > self.max_abs
-            )
-            raise self._row_error(
-                name, int(np.argmax(big)), f"must not exceed {self.max_abs:g} in magnitude"
-            )
+        # (each rule over the whole array first: recipes.checks)
+        i = first_nonfinite_row(rows)
+        if i is not None:
+            raise self._row_error(name, i, "must be finite numbers")
+        i = first_row_beyond(rows, self.max_abs)
+        if i is not None:
+            raise self._row_error(name, i, f"must not exceed {self.max_abs:g} in magnitude")
         if self.positive and rows.size and rows.min() <= 0:
             low = rows <= 0 if rows.ndim == 1 else (rows <= 0).any(axis=1)
             raise self._row_error(name, int(np.argmax(low)), "must be > 0")

@@ -92,3 +92,29 @@ def test_points_max_abs_is_opt_in() -> None:
     with pytest.raises(InvalidInput) as exc:
         checks.points([[0, 0, 0], [0, -2e12, 0]], "p", max_abs=1e12)
     assert exc.value.field == "p[1]" and "2e+12" in exc.value.message
+
+
+@pytest.mark.parametrize("shape", [(40,), (40, 3), (40, 2)])
+def test_the_row_rules_name_the_first_row_that_breaks_them(shape: tuple) -> None:
+    """checks.first_nonfinite_row / first_row_beyond: one pass over the whole array, then
+    the first breaking row, the same as reducing each row first."""
+    rng = np.random.default_rng(7)
+    a = rng.uniform(-1, 1, shape)
+    assert checks.first_nonfinite_row(a) is None and checks.first_row_beyond(a, 1.0) is None
+    assert checks.first_row_beyond(a[:0], 1.0) is None  # no rows
+    b = a.copy()
+    b[31], b[17] = np.inf, -np.nan  # (a whole row, or one element of a 1-D array)
+    assert checks.first_nonfinite_row(b) == 17
+    c = a.copy()
+    c[29] = -5.0
+    c[12] = 1.5
+    assert checks.first_row_beyond(c, 2.0) == 29 and checks.first_row_beyond(c, 1.0) == 12
+    if len(shape) == 2:  # one coordinate of a row is enough
+        d = a.copy()
+        d[23, -1] = np.nan
+        assert checks.first_nonfinite_row(d) == 23
+        d[23, -1] = -3.0
+        assert checks.first_row_beyond(d, 2.0) == 23
+    with pytest.raises(InvalidInput) as exc:
+        checks.points(np.c_[b.reshape(40, -1)[:, :1], np.zeros((40, 2))], "spine")
+    assert exc.value.field == "spine[17]" and "finite" in exc.value.message
