@@ -34,6 +34,7 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components, minimum_spanning_tree
 from scipy.spatial import cKDTree
 
+from . import checks
 from .delaunay import delaunay_graph_edges
 from .errors import InvalidInput, LimitExceeded, ToolError
 from .graph import Graph, components, sort_edges
@@ -63,9 +64,9 @@ def _as_points(value: Any) -> np.ndarray:
         raise InvalidInput("points", "needs at least 1 point, got 0")
     if len(arr) > MAX_POINTS:
         raise LimitExceeded("points", f"has {len(arr):,} points, at most {MAX_POINTS:,} allowed")
-    bad = ~np.isfinite(arr).all(axis=1)
-    if bad.any():
-        raise InvalidInput(f"points[{int(np.argmax(bad))}]", "coordinates must be finite numbers")
+    i = checks.first_nonfinite_row(arr)
+    if i is not None:
+        raise InvalidInput(f"points[{i}]", "coordinates must be finite numbers")
     return arr
 
 

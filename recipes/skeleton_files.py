@@ -30,6 +30,7 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
+from . import checks
 from .errors import InvalidInput, LimitExceeded
 
 #: Skeleton formats and the suffix of each.
@@ -218,9 +219,9 @@ def parse_json(text: str, name: str, max_nodes: int, field: str = "path") -> Ske
     n = len(nodes)
     if n == 0:
         raise fail("nodes", "holds no nodes")
-    bad = ~np.isfinite(nodes).all(axis=1)
-    if bad.any():
-        raise fail(f"nodes[{int(np.argmax(bad))}]", "must be finite numbers")
+    i = checks.first_nonfinite_row(nodes)
+    if i is not None:
+        raise fail(f"nodes[{i}]", "must be finite numbers")
     if ("edges" in doc) == ("parent" in doc):
         raise fail("edges", "give exactly one of edges (any graph) and parent (a forest)")
     radii = None
@@ -299,9 +300,9 @@ def _edges(parent: np.ndarray) -> np.ndarray:
 
 def _check_values(xyzr: np.ndarray, fail: Any) -> None:
     """x, y, z finite and radius finite > 0 on every row of (n, 4), else fail(row, message)."""
-    bad = ~np.isfinite(xyzr[:, :3]).all(axis=1)
-    if bad.any():
-        raise fail(int(np.argmax(bad)), "x, y, z must be finite numbers")
+    i = checks.first_nonfinite_row(xyzr[:, :3])
+    if i is not None:
+        raise fail(i, "x, y, z must be finite numbers")
     r = xyzr[:, 3]
     low = ~(np.isfinite(r) & (r > 0))
     if low.any():
