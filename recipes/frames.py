@@ -18,12 +18,11 @@ bit, and within 1e-12 wherever numpy's einsum or libm rounds otherwise
 
 from __future__ import annotations
 
-import os
 from dataclasses import dataclass
 
 import numpy as np
 
-from . import checks, native
+from . import aside, checks, native
 from .errors import InvalidInput
 from .quaternions import quat_rotate
 
@@ -153,11 +152,7 @@ def kernel_threads() -> int:
     """Threads the frame kernels may split a long curve among: the cores this process may
     use, at most 4 (they take one below a few thousand points; any count gives the same
     bits)."""
-    try:
-        cores = len(os.sched_getaffinity(0))
-    except (AttributeError, OSError):
-        cores = os.cpu_count() or 1
-    return max(1, min(4, cores))
+    return max(1, min(4, aside.cores()))
 
 
 def _chord_tangents(points: np.ndarray, closed: bool) -> np.ndarray:

@@ -9,7 +9,6 @@ second kills the Blenders at once.
 from __future__ import annotations
 
 import logging
-import os
 import queue
 import threading
 from collections.abc import Callable, Sequence
@@ -17,6 +16,7 @@ from pathlib import Path
 from typing import Any
 
 from blender_bridge import protocol
+from recipes import aside
 
 from ..bridge import Bridge
 from ..bridge_client import BridgeClient, BridgeError
@@ -31,10 +31,7 @@ OnRecord = Callable[[dict[str, Any], dict[str, bytes]], None]
 
 def default_workers() -> int:
     """One worker per core this process may use."""
-    try:
-        return max(1, len(os.sched_getaffinity(0)))
-    except AttributeError:  # not on Linux
-        return max(1, os.cpu_count() or 1)
+    return aside.cores()
 
 
 class WorkerBridge(Bridge):
