@@ -7,9 +7,11 @@ What goes in (Blender installs each listed wheel into its extensions site-packag
   wheels below;
 - our own code as a pure-Python wheel (`pip wheel . --no-deps`: recipes, blender_bridge,
   server), built from a clean copy of the sources so stale build files never leak in; it
-  carries the compiled kernels (recipes/native, rebuilt here first: plain C with no Python
-  ABI, so one library serves cp311 and cp313; built for this machine, i.e. linux-x64, the
-  platform the manifest lists; elsewhere the recipes take their numpy paths);
+  carries the compiled kernels (recipes/native: plain C with no Python ABI, so one library
+  serves cp311 and cp313), cross-compiled here with zig for each platform the manifest lists
+  (recipes/native/targets.py: glibc 2.17 for linux-x64, the Universal CRT for windows-x64,
+  macOS 11 for both Macs) and checked before they go in, in place of this machine's own
+  build, which needs this machine's glibc;
 - the third-party wheels in BUNDLED, each pinned to one exact version, downloaded with
   `--no-deps` (so BUNDLED itself must be closed under their requirements):
   - scipy, which the recipes need (Blender ships numpy but no scipy);
@@ -92,7 +94,11 @@ PLATFORMS = {
     "macos-x64": ("macosx_10_14_x86_64", "macosx", "x86_64"),
 }
 SOURCES = ("recipes", "blender_bridge", "server")
-IGNORE = shutil.ignore_patterns("__pycache__", "*.pyc", "*.egg-info")
+#: Left out of the wheel's sources: caches, and this machine's own kernel builds (the wheel
+#: carries the cross-built ones instead).
+IGNORE = shutil.ignore_patterns(
+    "__pycache__", "*.pyc", "*.egg-info", "libbp_kernels.so", "bp_kernels.dll", "platforms"
+)
 
 
 class BuildError(Exception):
@@ -202,8 +208,9 @@ def bundled_wheels(cache: Path, platforms: list[str]) -> list[Path]:
     return list(wheels)
 
 
-def project_wheel(cache: Path, dest: Path) -> Path:
-    """Our pure-Python wheel, built from a clean copy of the sources (offline once cached)."""
+def project_wheel(cache: Path, dest: Path, platforms: list[str]) -> Path:
+    """Our pure-Python wheel, built from a clean copy of the sources (offline once cached),
+    with the kernel library cross-built for each platform (recipes/native/platforms/)."""
     if _cached(cache, "setuptools-*.whl") is None:
         log.info("downloading setuptools (the build backend) into the cache")
         run(
@@ -223,15 +230,27 @@ def project_wheel(cache: Path, dest: Path) -> Path:
         )
     sys.path.insert(0, str(REPO))
     from recipes import native
+    from recipes.native import targets
 
-    if native.build() is None:
-        log.warning("no C compiler: the extension ships without its compiled kernels")
     with tempfile.TemporaryDirectory(prefix="bp_wheel_src_") as tmp:
         src = Path(tmp)
         for name in ("pyproject.toml", "README.md"):
             shutil.copy2(REPO / name, src / name)
         for pkg in SOURCES:
             shutil.copytree(REPO / pkg, src / pkg, ignore=IGNORE)
+        for platform in platforms:
+            try:
+                built = targets.cross_build(
+                    platform,
+                    src / "recipes" / "native" / "platforms",
+                    native.sources(),
+                    native.FLAGS,
+                )
+            except targets.CrossBuildError as e:
+                raise BuildError(str(e)) from None
+            log.info(
+                "kernels for %s: %s (%d KiB)", platform, built.name, built.stat().st_size >> 10
+            )
         run(
             [
                 sys.executable,
@@ -290,7 +309,7 @@ def build(out: Path, cache: Path, platforms: list[str], blender_ext: str | None)
         wheel_dir = stage / "wheels"
         wheel_dir.mkdir(parents=True)
         shutil.copy2(TEMPLATE_DIR / "__init__.py", stage / "__init__.py")
-        wheels = [project_wheel(cache, wheel_dir)]
+        wheels = [project_wheel(cache, wheel_dir, platforms)]
         for wheel in bundled_wheels(cache, platforms):
             shutil.copy2(wheel, wheel_dir / wheel.name)
             wheels.append(wheel_dir / wheel.name)

@@ -88,6 +88,10 @@ if [ ! -e "$stamp" ]; then
   mkdir -p "$WHEELS"
   ls "$WHEELS"/bpy-"$BPY"-*.whl >/dev/null 2>&1 \
     || .venv/bin/python -m pip download -q --no-deps -d "$WHEELS" "bpy==$BPY"
+  # The same for zig (~100 MB; the dev extra's cross-compiler, pinned in pyproject.toml).
+  ZIG=$(grep -o '"ziglang==[^"]*"' pyproject.toml | tr -d '"')
+  ls "$WHEELS"/ziglang-"${ZIG#ziglang==}"-*.whl >/dev/null 2>&1 \
+    || .venv/bin/python -m pip download -q --no-deps -d "$WHEELS" "$ZIG"
   .venv/bin/python -m pip install -q --find-links "$WHEELS" -e ".[blender,dev]"
   rm -f .venv/.installed-*
   touch "$stamp"

@@ -6,13 +6,18 @@ that kernel: plain C (`src/*.c`, C99, no Python or numpy headers), compiled into
 library and called through ctypes with pointers to contiguous numpy arrays. Having no Python
 ABI, one library serves Python 3.11 (Blender 5.0) and 3.13 (Blender 5.2) alike.
 
-- `python -m recipes.native` builds it (scripts/setup.sh runs it; needs a C compiler, `cc`).
+- `python -m recipes.native` builds it for this machine (scripts/setup.sh runs it; with the
+  machine's `cc`, else zig's). `python -m recipes.native --target windows-x64 --out DIR`
+  cross-compiles it for a platform the extension ships for (`targets.py`: zig cc).
   Flags: -O2, -ffp-contract=off and no -ffast-math, so each float operation is the IEEE one
   written, in the order written: a kernel that mirrors a Python float loop gives its bits;
   -pthread for the kernels that split work over threads (growth's pair walk: the same
   output in the same order on any number of threads).
 - `lib()` is the loaded library, or None where it was not built or `BP_NATIVE=0`: each caller
-  then takes its numpy path. Tests run both (`tests/core/test_native.py`).
+  then takes its numpy path. Tests run both (`tests/core/test_native.py`). It loads, first
+  found: the file `BP_NATIVE_LIBRARY` names (the tests run the kernel tests again on each
+  cross-built Linux library), the local build, or the one a package ships for this platform
+  (`platforms/<name>/`, which the extension's wheel carries instead of a local build).
 
 Each kernel's C file says which Python function it mirrors; each caller declares its own
 ctypes signature (`function`).
@@ -20,6 +25,7 @@ ctypes signature (`function`).
 
 from __future__ import annotations
 
+import argparse
 import ctypes
 import os
 import shutil
@@ -30,6 +36,8 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+
+from . import targets
 
 HERE = Path(__file__).resolve().parent
 SRC = HERE / "src"
@@ -45,6 +53,20 @@ def enabled() -> bool:
     return os.environ.get("BP_NATIVE", "1") != "0"
 
 
+def candidate() -> Path | None:
+    """The library file lib() loads: BP_NATIVE_LIBRARY, the local build, or the one shipped
+    for this platform; None where none exists."""
+    named = os.environ.get("BP_NATIVE_LIBRARY")
+    if named:
+        return Path(named)
+    if LIBRARY.exists():
+        return LIBRARY
+    platform = targets.host_platform()
+    if platform is not None and targets.shipped(platform).exists():
+        return targets.shipped(platform)
+    return None
+
+
 def lib() -> ctypes.CDLL | None:
     """The loaded kernel library, or None (not built, not loadable, or disabled)."""
     global _lib, _tried
@@ -52,10 +74,11 @@ def lib() -> ctypes.CDLL | None:
         return None
     if not _tried:
         _tried = True
-        if LIBRARY.exists():
+        path = candidate()
+        if path is not None:
             try:
-                _lib = ctypes.CDLL(str(LIBRARY))
-            except OSError:
+                _lib = ctypes.CDLL(str(path))
+            except OSError:  # e.g. built against a newer C library than this machine's
                 _lib = None
     return _lib
 
@@ -100,16 +123,23 @@ def up_to_date() -> bool:
 
 def build(compiler: str | None = None, force: bool = False) -> Path | None:
     """Compile src/*.c into LIBRARY (written beside, then renamed: a reader never loads half a
-    file). Returns the library's path, or None when no compiler is found."""
+    file) with the machine's C compiler, else zig's (targets.zig). Returns the library's path,
+    or None when no compiler is found."""
     if not force and up_to_date():
         return LIBRARY
     cc = compiler or os.environ.get("CC") or shutil.which("cc") or shutil.which("gcc")
-    if cc is None:
+    command = [cc] if cc else None
+    if command is None:
+        zig = targets.zig()
+        command = [*zig, "cc"] if zig else None
+    if command is None:
         return None
     fd, tmp = tempfile.mkstemp(dir=HERE, suffix=LIBRARY.suffix)
     os.close(fd)
     try:
-        subprocess.run([cc, *FLAGS, "-o", tmp, *map(str, sources()), "-lm"], check=True, cwd=HERE)
+        subprocess.run(
+            [*command, *FLAGS, "-o", tmp, *map(str, sources()), "-lm"], check=True, cwd=HERE
+        )
         os.chmod(tmp, 0o755)
         os.replace(tmp, LIBRARY)
     finally:
@@ -117,8 +147,32 @@ def build(compiler: str | None = None, force: bool = False) -> Path | None:
     return LIBRARY
 
 
-def main() -> int:
-    path = build(force="--force" in sys.argv)
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(
+        prog="python -m recipes.native", description="Build the compiled kernel library."
+    )
+    parser.add_argument("--force", action="store_true", help="rebuild even if up to date")
+    parser.add_argument(
+        "--target",
+        action="append",
+        choices=sorted(targets.TARGETS),
+        help="cross-compile for this Blender platform with zig (repeatable) instead of "
+        "building for this machine",
+    )
+    parser.add_argument(
+        "--out", default=str(targets.SHIPPED), help="folder for --target builds (<out>/<platform>/)"
+    )
+    args = parser.parse_args(argv)
+    if args.target:
+        try:
+            for platform in dict.fromkeys(args.target):
+                built = targets.cross_build(platform, Path(args.out), sources(), FLAGS)
+                print(f"native: {platform}: {built} ({built.stat().st_size // 1024} KiB)")
+        except targets.CrossBuildError as e:
+            print(f"native: {e}", file=sys.stderr)
+            return 1
+        return 0
+    path = build(force=args.force)
     if path is None:
         print("native: no C compiler (cc): the numpy paths will be used", file=sys.stderr)
         return 0

@@ -332,6 +332,10 @@ def extension_scenario(out: dict[str, Any], zip_path: str) -> None:
     out["kdtree"] = int(scipy.spatial.cKDTree(numpy.eye(3)).query([1.0, 0.0, 0.0])[1])
     frames = recipes.frames.rotation_minimizing_frames(numpy.array(helix()))
     out["frames"] = [int(x) for x in frames.tangents.shape]
+    from recipes import native
+
+    # The kernels the extension ships for this platform, loaded from its site-packages.
+    out["kernels"] = str(native.candidate()) if native.lib() is not None else None
 
     prefs = bpy.context.preferences.addons[PACKAGE].preferences
     prefs.port = 0  # any free port: a fixed one could be taken on a CI machine

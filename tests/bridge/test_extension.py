@@ -194,6 +194,15 @@ def assert_pydantic_from_the_extension(sessions: list[dict[str, Any]], python: s
             assert Path(seen["contracts"]).is_relative_to(site), seen["contracts"]
 
 
+def assert_kernels_from_the_extension(seen: dict[str, Any]) -> None:
+    """The compiled kernels loaded, and they are the glibc 2.17 build the wheel carries
+    (recipes/native/platforms/linux-x64/), not this checkout's local one."""
+    assert seen["kernels"] is not None, "the extension's kernel library did not load"
+    kernels = Path(seen["kernels"])
+    assert kernels.parts[-3:] == ("platforms", "linux-x64", "libbp_kernels.so"), kernels
+    assert not kernels.is_relative_to(REPO), kernels
+
+
 @pytest.fixture(scope="module")
 def home_52(tmp_path_factory: pytest.TempPathFactory) -> Path:
     return tmp_path_factory.mktemp("home52")
@@ -238,6 +247,11 @@ def test_zip_holds_the_manifest_our_wheel_scipy_and_pydantic(extension_zip) -> N
         "server/bridge_client.py",
     } <= inside
     assert not any("__pycache__" in n for n in inside)
+    # The kernels: the cross-built library for the zip's platform, not this machine's build.
+    native = {n for n in inside if n.startswith("recipes/native/") and "/src/" not in n}
+    assert {n for n in native if not n.endswith(".py")} == {
+        "recipes/native/platforms/linux-x64/libbp_kernels.so"
+    }
 
 
 def bundled_metadata(zip_path: Path) -> dict[str, tuple[str, list[str]]]:
@@ -296,6 +310,7 @@ def test_code_scipy_and_pydantic_come_from_the_extension_site_packages(in_52, re
     assert all(in_52["from_extension"].values()), in_52["from_extension"]
     assert in_52["scipy"] == "1.16.3" and in_52["numpy"].startswith("2.")
     assert in_52["kdtree"] == 0 and in_52["frames"] == [60, 3]
+    assert_kernels_from_the_extension(in_52)
     # .venv has pydantic too (the same version): only the path tells them apart.
     assert all(seen["blender"].startswith("5.2") for seen in restarted_52)
     assert_pydantic_from_the_extension(restarted_52, "3.13")
@@ -380,6 +395,7 @@ def test_the_same_zip_installs_and_builds_in_blender_50(extension_zip, tmp_path)
     assert all(seen["from_extension"].values()), seen["from_extension"]
     assert seen["numpy"].startswith("1.26") and seen["scipy"] == "1.16.3"
     assert seen["kdtree"] == 0 and seen["frames"] == [60, 3]
+    assert_kernels_from_the_extension(seen)
     s = seen["stats"]
     assert s["vertices"] == 60 * 16 and s["watertight"] and seen["objects"] == ["Ext"]
     assert seen["stopped"] and not seen["panel_after_disable"]

@@ -12,7 +12,7 @@ from recipes.tropism import Attractor, Gravity, Light, NoiseField, Repulsion
 
 
 def _kernel_or_skip() -> None:
-    if native.build() is None:
+    if native.lib() is None and native.build() is None:
         pytest.skip("no C compiler: only the Python loop exists")
     if native.function("bp_tropism_grow", native.I64) is None:
         pytest.skip("kernel off (BP_NATIVE=0) or a library without bp_tropism_grow")
