@@ -10,8 +10,8 @@ stubs, so one Linux machine builds them all:
   that library needs GLIBC_2.34 (pthread_create moved into libc there) and fails to load on
   an older distribution, where every recipe would quietly take its numpy path;
 - windows-x64 against the Universal CRT (api-ms-win-crt-*, part of Windows 10 and later):
-  no MinGW runtime DLL to carry. The kernels run on one thread there (growth.c, frames.c:
-  POSIX threads only);
+  no MinGW runtime DLL to carry; the kernels that split work start Win32 threads there
+  (threads.h);
 - macos-arm64 and macos-x64 for macOS 11, below what Blender 4.2 and later require.
 
 Each is built with the same flags as the local build (`FLAGS` in the package), so the same

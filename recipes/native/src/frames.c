@@ -22,14 +22,11 @@
 #include <sys/mman.h>
 #include <unistd.h>
 #endif
-#if defined(__linux__) || defined(__APPLE__)
-#include <pthread.h>
-#include <sched.h>
-#endif
 #include <math.h>
 #include <stdint.h>
 #include <stdlib.h>
 
+#include "threads.h"
 #include "vec3.h"
 
 #define EPS 1e-12
@@ -37,17 +34,16 @@
 /* -- Threads: [0, count) in chunks, claimed by whichever thread is free --------------------
  *
  * The per-point stages below are independent from point to point, so large inputs are shared
- * among up to `threads` POSIX threads (this one included), each writing only the chunks it
+ * among up to `threads` threads (this one included; threads.h), each writing only the chunks it
  * claims: the result is the same, bit for bit, for any number of threads. Chunks are claimed
  * from a counter, and the calling thread claims too, so a helper the scheduler does not run
  * in time (a loaded machine) only leaves its chunks to the caller, who waits for chunks in
  * progress only, never for a thread to start; a late helper finds nothing left and ends (the
  * job it shares is freed by whoever leaves it last). Below `min_each` items per thread, or
- * without POSIX threads, the calling thread does everything. */
+ * where no thread starts, the calling thread does everything. */
 #define MAX_THREADS 8
 typedef void (*range_fn)(void *ctx, int64_t a, int64_t b);
 
-#if defined(__linux__) || defined(__APPLE__)
 typedef struct {
     range_fn fn;
     void *ctx;
@@ -69,18 +65,16 @@ static void job_leave(Job *job) {
     if (__atomic_sub_fetch(&job->refs, 1, __ATOMIC_SEQ_CST) == 0) free(job);
 }
 
-static void *job_thread(void *arg) {
+BP_THREAD_FN(job_thread, arg) {
     job_work((Job *)arg);
     job_leave((Job *)arg);
-    return NULL;
+    BP_THREAD_END;
 }
-#endif
 
 static void parallel_for(range_fn fn, void *ctx, int64_t count, int64_t threads,
                          int64_t min_each) {
     int64_t parts = threads < 1 ? 1 : threads > MAX_THREADS ? MAX_THREADS : threads;
     if (min_each > 0 && count / min_each < parts) parts = count / min_each;
-#if defined(__linux__) || defined(__APPLE__)
     Job *job = parts > 1 ? malloc(sizeof(Job)) : NULL;
     if (job) {
         job->fn = fn, job->ctx = ctx, job->count = count;
@@ -88,20 +82,19 @@ static void parallel_for(range_fn fn, void *ctx, int64_t count, int64_t threads,
         job->chunks = (count + job->chunk - 1) / job->chunk;
         job->next = 0, job->done = 0, job->refs = 1;
         for (int64_t t = 1; t < parts; t++) {
-            pthread_t tid;
+            bp_thread tid;
             __atomic_add_fetch(&job->refs, 1, __ATOMIC_SEQ_CST);
-            if (pthread_create(&tid, NULL, job_thread, job) != 0) {
+            if (bp_thread_start(&tid, job_thread, job) != 0) {
                 __atomic_sub_fetch(&job->refs, 1, __ATOMIC_SEQ_CST);
                 break;
             }
-            pthread_detach(tid);
+            bp_thread_detach(tid);
         }
         job_work(job);
-        while (__atomic_load_n(&job->done, __ATOMIC_SEQ_CST) < job->chunks) sched_yield();
+        while (__atomic_load_n(&job->done, __ATOMIC_SEQ_CST) < job->chunks) bp_thread_yield();
         job_leave(job);
         return;
     }
-#endif
     fn(ctx, 0, count);
 }
 

@@ -40,9 +40,7 @@
 #include <stdlib.h>
 #include <string.h>
 #if !defined(_WIN32)
-#include <pthread.h>
 #include <sys/mman.h>
-#include <unistd.h>
 #endif
 
 #include "buffers.h"
@@ -542,25 +540,19 @@ int64_t bp_growth_walk_config(int64_t threads, int64_t min_points) {
 }
 
 int64_t bp_growth_threads(int64_t n) {
-#if defined(_WIN32)
-    (void)n;
-    return 1;
-#else
     if (n < cfg_min_points) return 1;
     if (cfg_threads > 0) return cfg_threads;
-    long c = sysconf(_SC_NPROCESSORS_ONLN);
+    long c = bp_online_cpus();
     return c < 1 ? 1 : (c > 4 ? 4 : c);
-#endif
 }
 
-#if !defined(_WIN32)
 typedef struct {
     Walk w;              /* this thread's walk: its own stack, js and records */
     int64_t id;
     int64_t *next;       /* the next task to take (shared) */
 } Worker;
 
-static void *run_tasks(void *arg) {
+BP_THREAD_FN(run_tasks, arg) {
     Worker *k = (Worker *)arg;
     Walk *w = &k->w;
     for (;;) {
@@ -577,9 +569,8 @@ static void *run_tasks(void *arg) {
         traverse_checking(w, tk->a, tk->b);
         tk->end = w->nrecs;
     }
-    return NULL;
+    BP_THREAD_END;
 }
-#endif
 
 /* traverse_checking(w, 0, 0) on `threads` threads, the same output: the walk first collects
  * its node pairs down to nodes of ~n / 64 points (tasks, in the order it would reach them,
@@ -587,10 +578,6 @@ static void *run_tasks(void *arg) {
  * pairs and forces, and the records are then emitted task by task, in order: the pairs come
  * out as they would and each force is added where and when it would be. */
 static void walk_parallel(Walk *w, int64_t threads) {
-#if defined(_WIN32)
-    (void)threads;
-    traverse_checking(w, 0, 0);
-#else
     w->collect = 1;
     w->task_points = w->n / 64 > 64 ? w->n / 64 : 64;
     traverse_checking(w, 0, 0);
@@ -601,7 +588,7 @@ static void walk_parallel(Walk *w, int64_t threads) {
         return;
     }
     Worker *ks = (Worker *)calloc((size_t)threads, sizeof(Worker));
-    pthread_t *tid = (pthread_t *)calloc((size_t)threads, sizeof(pthread_t));
+    bp_thread *tid = (bp_thread *)calloc((size_t)threads, sizeof(bp_thread));
     int64_t next = 0, started = 0;
     int failed = ks == NULL || tid == NULL;
     for (int64_t t = 0; t < threads && !failed; ++t) {
@@ -619,11 +606,11 @@ static void walk_parallel(Walk *w, int64_t threads) {
     }
     /* thread 0 is this one */
     for (int64_t t = 1; t < threads && !failed; ++t) {
-        if (pthread_create(&tid[t], NULL, run_tasks, &ks[t]) != 0) break;
+        if (bp_thread_start(&tid[t], run_tasks, &ks[t]) != 0) break;
         started = t;
     }
     if (!failed) run_tasks(&ks[0]);
-    for (int64_t t = 1; t <= started; ++t) pthread_join(tid[t], NULL);
+    for (int64_t t = 1; t <= started; ++t) bp_thread_join(tid[t]);
     for (int64_t t = 0; t < threads && ks != NULL; ++t) failed |= ks[t].w.failed;
     if (!failed) {
         for (int64_t t = 0; t < w->ntasks; ++t) {
@@ -650,7 +637,6 @@ static void walk_parallel(Walk *w, int64_t threads) {
     free(w->tasks);
     w->tasks = NULL;
     if (failed) w->failed = 1;
-#endif
 }
 
 /* ============================================================ tree build =========== */

@@ -20,9 +20,6 @@
 #include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
-#if !defined(_WIN32)
-#include <pthread.h>
-#endif
 
 #include "buffers.h"
 #include "np_math.h"
@@ -345,7 +342,6 @@ static int64_t flip_tests_range(const Topo *t, const int64_t *tested, int64_t fr
     return k;
 }
 
-#if !defined(_WIN32)
 typedef struct {
     const Topo *t;
     const int64_t *tested;
@@ -353,23 +349,21 @@ typedef struct {
     Cand *cd;
 } TestChunk;
 
-static void *test_chunk(void *arg) {
+BP_THREAD_FN(test_chunk, arg) {
     TestChunk *c = (TestChunk *)arg;
     c->k = flip_tests_range(c->t, c->tested, c->from, c->to, c->cd + c->from);
-    return NULL;
+    BP_THREAD_END;
 }
-#endif
 
 /* flip_tests_range over all nt, on bp_growth_threads(nt) threads (a full round: the tests
  * wait on memory, and threads overlap the waits): each thread tests a run of the edges into
  * its part of cd, and the parts are then closed up in order. */
 static int64_t flip_tests(const Topo *t, const int64_t *tested, int64_t nt, Cand *cd) {
-#if !defined(_WIN32)
     int64_t threads = bp_growth_threads(nt);
     if (threads > 4) threads = 4;
     if (threads > 1 && nt >= threads) {
         TestChunk ch[4];
-        pthread_t tid[4];
+        bp_thread tid[4];
         int started[4] = {0, 0, 0, 0};
         for (int64_t i = 0; i < threads; ++i) {
             ch[i].t = t;
@@ -380,11 +374,11 @@ static int64_t flip_tests(const Topo *t, const int64_t *tested, int64_t nt, Cand
             ch[i].k = 0;
         }
         for (int64_t i = 1; i < threads; ++i)
-            started[i] = pthread_create(&tid[i], NULL, test_chunk, &ch[i]) == 0;
+            started[i] = bp_thread_start(&tid[i], test_chunk, &ch[i]) == 0;
         test_chunk(&ch[0]);
         for (int64_t i = 1; i < threads; ++i) {
             if (started[i])
-                pthread_join(tid[i], NULL);
+                bp_thread_join(tid[i]);
             else
                 test_chunk(&ch[i]); /* no thread: here */
         }
@@ -395,7 +389,6 @@ static int64_t flip_tests(const Topo *t, const int64_t *tested, int64_t nt, Cand
         }
         return k;
     }
-#endif
     return flip_tests_range(t, tested, 0, nt, cd);
 }
 
