@@ -9,7 +9,7 @@ What goes in (Blender installs each listed wheel into its extensions site-packag
   server), built from a clean copy of the sources so stale build files never leak in; it
   carries the compiled kernels (recipes/native: plain C with no Python ABI, so one library
   serves cp311 and cp313), cross-compiled here with zig for each platform the manifest lists
-  (recipes/native/targets.py: glibc 2.17 for linux-x64, the Universal CRT for windows-x64,
+  (recipes/native/targets.py: glibc 2.17 for linux-x64, the Universal CRT for both Windows,
   macOS 11 for both Macs) and checked before they go in, in place of this machine's own
   build, which needs this machine's glibc;
 - the third-party wheels in BUNDLED, each pinned to one exact version, downloaded with
@@ -77,7 +77,8 @@ BUNDLED = (
     # typing-extensions>=4.16.0 and typing-inspection>=0.4.4; all need Python >= 3.10.
     Pin("pydantic", "2.14.4"),
     # pydantic_core 2.50.5 has cp311 and cp313 wheels for every platform below:
-    # manylinux2014 (glibc 2.17) x86_64, win_amd64, macosx_11_0_arm64, macosx_10_12_x86_64.
+    # manylinux2014 (glibc 2.17) x86_64, win_amd64, win_arm64, macosx_11_0_arm64,
+    # macosx_10_12_x86_64.
     Pin("pydantic_core", "2.50.5", binary=True),
     Pin("annotated_types", "0.8.0"),
     Pin("typing_extensions", "4.16.0"),
@@ -90,6 +91,7 @@ PYTHONS = ("3.11", "3.13")
 PLATFORMS = {
     "linux-x64": ("manylinux2014_x86_64", "manylinux", "x86_64"),
     "windows-x64": ("win_amd64", "win_amd64", "win_amd64"),
+    "windows-arm64": ("win_arm64", "win_arm64", "win_arm64"),
     "macos-arm64": ("macosx_12_0_arm64", "macosx", "arm64"),
     "macos-x64": ("macosx_10_14_x86_64", "macosx", "x86_64"),
 }

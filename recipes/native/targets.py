@@ -9,9 +9,9 @@ stubs, so one Linux machine builds them all:
   (scipy, pydantic_core). The machine's own `cc` links against its own glibc: on Debian 12
   that library needs GLIBC_2.34 (pthread_create moved into libc there) and fails to load on
   an older distribution, where every recipe would quietly take its numpy path;
-- windows-x64 against the Universal CRT (api-ms-win-crt-*, part of Windows 10 and later):
-  no MinGW runtime DLL to carry; the kernels that split work start Win32 threads there
-  (threads.h);
+- windows-x64 and windows-arm64 against the Universal CRT (api-ms-win-crt-*, part of
+  Windows 10 and later): no MinGW runtime DLL to carry; the kernels that split work start
+  Win32 threads there (threads.h);
 - macos-arm64 and macos-x64 for macOS 11, below what Blender 4.2 and later require.
 
 Each is built with the same flags as the local build (`FLAGS` in the package), so the same
@@ -56,6 +56,7 @@ TARGETS: dict[str, Target] = {
     for t in (
         Target("linux-x64", "x86_64-linux-gnu.2.17", "libbp_kernels.so", "elf", "x86_64"),
         Target("windows-x64", "x86_64-windows-gnu", "bp_kernels.dll", "pe", "x86_64"),
+        Target("windows-arm64", "aarch64-windows-gnu", "bp_kernels.dll", "pe", "arm64"),
         Target("macos-arm64", "aarch64-macos.11.0", "libbp_kernels.dylib", "macho", "arm64"),
         Target("macos-x64", "x86_64-macos.11.0", "libbp_kernels.dylib", "macho", "x86_64"),
     )
@@ -137,7 +138,8 @@ def zig() -> list[str] | None:
 def cross_build(platform: str, out: Path, sources: list[Path], flags: list[str]) -> Path:
     """Compile sources with flags for platform into out/<platform>/<file>, written beside and
     then renamed. The first build for a target also builds zig's C library pieces for it
-    (cached in zig's global cache: ~140 s for windows-x64 on two cores, ~10 s for the others,
+    (cached in zig's global cache: ~140 s for windows-x64 and ~100 s for windows-arm64 on two cores,
+    ~10 s for the others,
     then well under a second). The build is checked (check) before it takes dest's place."""
     target = TARGETS[platform]
     command = zig()

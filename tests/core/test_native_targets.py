@@ -65,11 +65,12 @@ def test_each_build_is_its_platforms_library(built: dict[str, Path]) -> None:
         assert kernels <= lib.exports, platform
     linux = seen["linux-x64"]
     assert () < binaries.glibc_floor(linux.versions) <= (2, 17)
-    windows = seen["windows-x64"]
-    assert "KERNEL32.dll" in windows.needs
-    assert all(
-        re.fullmatch(r"(?i)kernel32\.dll|api-ms-win-crt-\w+-l1-1-0\.dll", n) for n in windows.needs
-    )
+    for windows in ("windows-x64", "windows-arm64"):
+        needs = seen[windows].needs
+        assert "KERNEL32.dll" in needs
+        assert all(
+            re.fullmatch(r"(?i)kernel32\.dll|api-ms-win-crt-\w+-l1-1-0\.dll", n) for n in needs
+        )
     for mac in ("macos-arm64", "macos-x64"):
         assert seen[mac].needs == {"/usr/lib/libSystem.B.dylib"} and seen[mac].min_os == (11, 0)
     assert seen["macos-arm64"].signed  # ad-hoc, by zig's linker
