@@ -38,12 +38,13 @@ def staged(path: Path) -> Iterator[Path]:
     symlink inside it); the file itself is created there with O_EXCL | O_NOFOLLOW, 0600. The
     caller has its writer write the yielded path, then calls `publish`, which renames it over
     `path` only if it is still a regular file of ours, with one link (a symlink, a hard link or
-    a file of someone else's is refused). The folder is removed in every case.
+    a file of someone else's is refused). The folder is removed in every case. On Windows
+    the mode bits, O_NOFOLLOW and the owner check do not apply (see _NOFOLLOW).
     """
     folder = Path(tempfile.mkdtemp(prefix=f".{path.name}.", dir=path.parent))
     try:
         tmp = folder / path.name
-        os.close(os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL | os.O_NOFOLLOW, 0o600))
+        os.close(os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL | _NOFOLLOW, 0o600))
         yield tmp
     finally:
         shutil.rmtree(folder, ignore_errors=True)
@@ -53,7 +54,8 @@ def publish(tmp: Path, path: Path) -> None:
     """Rename tmp over path (atomic: a reader never sees a half-written file), after checking
     that tmp is a plain file owned by us with a single link; OSError otherwise."""
     st = os.lstat(tmp)
-    if not stat.S_ISREG(st.st_mode) or st.st_uid != os.geteuid() or st.st_nlink != 1:
+    ours = _EUID is None or st.st_uid == _EUID()
+    if not stat.S_ISREG(st.st_mode) or not ours or st.st_nlink != 1:
         raise OSError(f"{tmp} is no longer the plain file written for {path.name}")
     os.chmod(tmp, 0o666 & ~_UMASK)  # what a plain open() would have given the file
     os.replace(tmp, path)
@@ -66,3 +68,8 @@ def _read_umask() -> int:
 
 
 _UMASK = _read_umask()
+#: POSIX only: Windows has neither O_NOFOLLOW nor user ids in stat results (its files'
+#: owners are ACLs, inherited there from the folder); the checks that need them are skipped
+#: and the rest (a fresh folder, O_EXCL, a regular file with one link) stand.
+_NOFOLLOW: int = getattr(os, "O_NOFOLLOW", 0)
+_EUID: Callable[[], int] | None = getattr(os, "geteuid", None)

@@ -72,7 +72,7 @@ def confined(roots: Sequence[Path], relative: object, suffixes: Sequence[str], f
     if problem:
         raise InvalidInput(field, problem)
     rel = Path(relative)
-    if rel.is_absolute():
+    if rel.anchor:  # absolute, or on Windows rooted ('\\etc') or on a drive ('C:x') as well
         raise InvalidInput(field, "must be relative to the output or import directory")
     if rel.suffix.lower() not in suffixes:
         raise InvalidInput(field, f"must end in one of {', '.join(suffixes)}")

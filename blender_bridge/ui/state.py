@@ -73,7 +73,11 @@ def load_token(renew: bool = False) -> str:
             return addon.token
     token = secrets.token_urlsafe(32)
     fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o600)
-    os.fchmod(fd, 0o600)  # also when an older file had wider permissions
+    # Also when an older file had wider permissions. Windows' Python before 3.13 (Blender
+    # 4.2 to 5.0) has no fchmod, and a file's mode bits mean nothing there: the folder's
+    # ACLs (the user's own profile) keep it private.
+    if hasattr(os, "fchmod"):
+        os.fchmod(fd, 0o600)
     with os.fdopen(fd, "w", encoding="utf-8") as f:
         f.write(token)
     addon.token = token

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import sys
 from typing import Any
 
 import numpy as np
@@ -134,7 +135,15 @@ def test_surface_runs_equal_the_plain_code(
     with monkeypatch.context() as mp:
         _plain(mp)
         plain = _surface(kw)
-    assert fast == plain == want
+    assert fast == plain
+    _pinned(plain, want)
+
+
+def _pinned(digest: str, want: str) -> None:
+    """The digests were pinned on Linux: glibc's libm. Windows' (the Universal CRT) gives
+    other last bits in the same runs (checked under wine: fast == plain there too)."""
+    if sys.platform != "win32":
+        assert digest == want
 
 
 @pytest.mark.parametrize(("kw", "want"), CURVE_RUNS)
@@ -145,4 +154,5 @@ def test_curve_runs_equal_the_plain_code(
     with monkeypatch.context() as mp:
         _plain(mp)
         plain = _curve(kw)
-    assert fast == plain == want
+    assert fast == plain
+    _pinned(plain, want)
