@@ -85,5 +85,5 @@ export PYTHONPATH="$(win "$DIR");$(win "$REPO")" PYTHONUTF8=1
 # wine 8 gives a Windows Python an invalid handle for a regular file on stdout or stderr:
 # both go through pipes.
 [ $# -gt 0 ] || set -- tests/core/test_native*.py
-"$WINE" "$PY/python.exe" -m pytest -q -p no:cacheprovider -rfEs "$@" 2>&1 | cat
+"$WINE" "$PY/python.exe" -m pytest -q -p no:cacheprovider -rfEs --continue-on-collection-errors "$@" 2>&1 | cat
 exit "${PIPESTATUS[0]}"
