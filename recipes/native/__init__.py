@@ -174,7 +174,7 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     path = build(force=args.force)
     if path is None:
-        print("native: no C compiler (cc): the numpy paths will be used", file=sys.stderr)
+        print("native: no C compiler (cc, nor zig): the numpy paths will be used", file=sys.stderr)
         return 0
     print(f"native: {path.name} ({path.stat().st_size // 1024} KiB)")
     return 0
