@@ -43,3 +43,13 @@ def clean(bridge: object) -> object:
     """The session bridge with an empty scene."""
     bridge.call("clear_scene")  # type: ignore[attr-defined]
     return bridge
+
+
+def pytest_collection_finish(session: pytest.Session) -> None:
+    """Begin the kernels' cross builds once the tests are collected, when any test of
+    tests/core/test_native_targets.py is selected: zig's first build for a Windows target
+    takes minutes, which then pass while the tests before it run."""
+    for item in session.items:
+        if item.nodeid.startswith("tests/core/test_native_targets.py::"):
+            item.module.start_builds()
+            return

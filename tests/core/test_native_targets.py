@@ -3,8 +3,10 @@ targets.py, zig cc): each build checked from its file (format, machine, every ke
 nothing needed that its platform may lack), and the Linux one, built against glibc 2.17,
 loaded and run through every kernel test again.
 
-The first build for Windows also builds zig's MinGW pieces (~140 s on two cores, cached in
-zig's global cache after that); the others take seconds.
+The first build for a Windows target also builds zig's MinGW pieces for it (~140 s, cached in
+zig's global cache after that); the others take seconds. So the builds run side by side, and
+begin as soon as the tests are collected (tests/conftest.py calls start_builds): they overlap
+the tests that run before these.
 """
 
 from __future__ import annotations
@@ -14,6 +16,8 @@ import os
 import re
 import subprocess
 import sys
+import tempfile
+from concurrent.futures import Future, ThreadPoolExecutor
 from pathlib import Path
 
 import pytest
@@ -22,7 +26,7 @@ from recipes import native
 from recipes.native import binaries, targets
 
 ROOT = Path(__file__).resolve().parents[2]
-#: Every kernel test but this file's (test_native_*.py) and the library's own (test_native.py).
+#: Every kernel test (test_native*.py) but this file's.
 KERNEL_TESTS = [
     str(p.relative_to(ROOT))
     for p in sorted((ROOT / "tests" / "core").glob("test_native*.py"))
@@ -38,10 +42,26 @@ def _zig() -> None:
         pytest.skip("no zig (pip install ziglang): the cross builds cannot be made here")
 
 
+_BUILDS: dict[str, Future[Path]] = {}
+_OUT: list[tempfile.TemporaryDirectory[str]] = []
+
+
+def start_builds() -> dict[str, Future[Path]]:
+    """Every target's build, begun once per session, each on a thread of its own (zig builds
+    one target on about one core: side by side, the five take the time of the slowest)."""
+    if not _BUILDS and targets.zig() is not None:
+        _OUT.append(tempfile.TemporaryDirectory(prefix="bp_platforms_"))
+        out = Path(_OUT[0].name)
+        pool = ThreadPoolExecutor(len(targets.TARGETS), thread_name_prefix="bp-cross-build")
+        for p in targets.TARGETS:
+            _BUILDS[p] = pool.submit(targets.cross_build, p, out, native.sources(), native.FLAGS)
+        pool.shutdown(wait=False)
+    return _BUILDS
+
+
 @pytest.fixture(scope="module")
-def built(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
-    out = tmp_path_factory.mktemp("platforms")
-    return {p: targets.cross_build(p, out, native.sources(), native.FLAGS) for p in targets.TARGETS}
+def built() -> dict[str, Path]:
+    return {p: build.result() for p, build in start_builds().items()}
 
 
 def test_every_platform_the_extension_can_list_has_a_target() -> None:
