@@ -163,7 +163,8 @@ def _data_collection(data: bpy.types.ID) -> str:
 
 @operation("memory_stats", args=NoArgs)
 def memory_stats(req: Request) -> dict[str, Any]:
-    """Datablock counts per kind and the process's resident memory (leak checks)."""
+    """Datablock counts per kind and the process's resident memory in MiB, None where it
+    cannot be read (leak checks)."""
     kinds = (
         "objects",
         "meshes",
@@ -176,10 +177,10 @@ def memory_stats(req: Request) -> dict[str, Any]:
         "worlds",
     )
     counts = {k: len(getattr(bpy.data, k)) for k in kinds}
-    rss = 0.0
+    rss: float | None = None  # unknown where there is no /proc (Windows, macOS)
     try:
         with open("/proc/self/statm") as f:
-            rss = int(f.read().split()[1]) * os.sysconf("SC_PAGE_SIZE") / 2**20
+            rss = round(int(f.read().split()[1]) * os.sysconf("SC_PAGE_SIZE") / 2**20, 1)
     except OSError:
         pass
-    return {"datablocks": counts, "rss_mb": round(rss, 1)}
+    return {"datablocks": counts, "rss_mb": rss}
