@@ -31,7 +31,6 @@ import os
 import shutil
 import subprocess
 import sys
-import tempfile
 from pathlib import Path
 from typing import Any
 
@@ -122,9 +121,9 @@ def up_to_date() -> bool:
 
 
 def build(compiler: str | None = None, force: bool = False) -> Path | None:
-    """Compile src/*.c into LIBRARY (written beside, then renamed: a reader never loads half a
-    file) with the machine's C compiler, else zig's (targets.zig). Returns the library's path,
-    or None when no compiler is found."""
+    """Compile src/*.c into LIBRARY (targets.compile_library) with the machine's C compiler,
+    else zig's (targets.zig). Returns the library's path, or None when no compiler is found;
+    subprocess.CalledProcessError when it fails."""
     if not force and up_to_date():
         return LIBRARY
     cc = compiler or os.environ.get("CC") or shutil.which("cc") or shutil.which("gcc")
@@ -134,16 +133,7 @@ def build(compiler: str | None = None, force: bool = False) -> Path | None:
         command = [*zig, "cc"] if zig else None
     if command is None:
         return None
-    fd, tmp = tempfile.mkstemp(dir=HERE, suffix=LIBRARY.suffix)
-    os.close(fd)
-    try:
-        subprocess.run(
-            [*command, *FLAGS, "-o", tmp, *map(str, sources()), "-lm"], check=True, cwd=HERE
-        )
-        os.chmod(tmp, 0o755)
-        os.replace(tmp, LIBRARY)
-    finally:
-        Path(tmp).unlink(missing_ok=True)
+    targets.compile_library(command, LIBRARY, sources(), FLAGS)
     return LIBRARY
 
 
@@ -172,7 +162,11 @@ def main(argv: list[str] | None = None) -> int:
             print(f"native: {e}", file=sys.stderr)
             return 1
         return 0
-    path = build(force=args.force)
+    try:
+        path = build(force=args.force)
+    except subprocess.CalledProcessError as e:
+        print(f"native: the build failed:\n{e.stderr}", file=sys.stderr)
+        return 1
     if path is None:
         print("native: no C compiler (cc, nor zig): the numpy paths will be used", file=sys.stderr)
         return 0

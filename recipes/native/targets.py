@@ -29,6 +29,7 @@ import shutil
 import subprocess
 import sys
 import tempfile
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -135,12 +136,36 @@ def zig() -> list[str] | None:
     return [found] if found else None
 
 
+def compile_library(
+    command: list[str],
+    dest: Path,
+    sources: list[Path],
+    flags: list[str],
+    verify: Callable[[Path], object] | None = None,
+) -> Path:
+    """`command flags -o dest sources -lm`, built in a folder of its own beside dest (a
+    Windows build also writes an import library and a .pdb, left there), made executable,
+    verified (verify raises to refuse it), then renamed over dest: a reader never loads half
+    a file. subprocess.CalledProcessError, with the compiler's output, when it fails."""
+    dest.parent.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory(dir=dest.parent, prefix=".build-") as tmp:
+        built = Path(tmp) / dest.name
+        cmd = [*command, *flags, "-o", str(built), *map(str, sources), "-lm"]
+        proc = subprocess.run(cmd, capture_output=True, text=True, check=False, cwd=tmp)
+        if proc.returncode != 0:
+            raise subprocess.CalledProcessError(proc.returncode, cmd, proc.stdout, proc.stderr)
+        built.chmod(0o755)
+        if verify is not None:
+            verify(built)
+        os.replace(built, dest)
+    return dest
+
+
 def cross_build(platform: str, out: Path, sources: list[Path], flags: list[str]) -> Path:
-    """Compile sources with flags for platform into out/<platform>/<file>, written beside and
-    then renamed. The first build for a target also builds zig's C library pieces for it
-    (cached in zig's global cache: ~140 s for windows-x64 and ~100 s for windows-arm64 on two cores,
-    ~10 s for the others,
-    then well under a second). The build is checked (check) before it takes dest's place."""
+    """Compile sources with flags for platform into out/<platform>/<file> (compile_library),
+    checked (check) before it takes that place. The first build for a target also builds
+    zig's C library pieces for it (cached in zig's global cache: ~140 s for windows-x64 and
+    ~100 s for windows-arm64 on two cores, ~10 s for the others, then well under a second)."""
     target = TARGETS[platform]
     command = zig()
     if command is None:
@@ -148,21 +173,16 @@ def cross_build(platform: str, out: Path, sources: list[Path], flags: list[str])
             f"building the kernels for {platform} needs zig: pip install ziglang "
             "(the dev extra has it)"
         )
-    dest = out / platform / target.filename
-    dest.parent.mkdir(parents=True, exist_ok=True)
-    # Built in a folder of its own beside dest (a Windows build also writes an import library
-    # and a .pdb, left there), then renamed: a reader never loads half a file.
-    with tempfile.TemporaryDirectory(dir=dest.parent, prefix=".build-") as tmp:
-        built = Path(tmp) / target.filename
-        # -g0: no debug sections (zig cc adds them by default); -s would also drop the
-        # symbol table a Mach-O reader lists the exports from.
-        cmd = [*command, "cc", "-target", target.triple, *flags, "-g0", "-o", str(built)]
-        proc = subprocess.run(
-            [*cmd, *map(str, sources), "-lm"], capture_output=True, text=True, check=False, cwd=tmp
+    kernels = kernel_names(sources)
+    # -g0: no debug sections (zig cc adds them by default); -s would also drop the symbol
+    # table a Mach-O reader lists the exports from.
+    try:
+        return compile_library(
+            [*command, "cc", "-target", target.triple],
+            out / platform / target.filename,
+            sources,
+            [*flags, "-g0"],
+            verify=lambda built: check(platform, built, kernels),
         )
-        if proc.returncode != 0:
-            raise CrossBuildError(f"zig cc for {platform} failed:\n{proc.stderr[-4000:]}")
-        built.chmod(0o755)
-        check(platform, built, kernel_names(sources))
-        os.replace(built, dest)
-    return dest
+    except subprocess.CalledProcessError as e:
+        raise CrossBuildError(f"zig cc for {platform} failed:\n{e.stderr[-4000:]}") from None
